@@ -1,0 +1,43 @@
+"""``stargazer bench TARGET``: benchmarks that print our figures beside the baseline's.
+
+Each target is a module with ``add_arguments(parser)`` and ``run(args) -> int``; it prints
+a table and writes JSON (``--json PATH``).  Timing targets live here, never in unit tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+TARGETS: dict[str, tuple[str, str]] = {
+    "planner": ("stargazer.planner.bench", "receding-horizon planner vs. the paper's SLSQP baseline"),
+    "director": ("stargazer.director.bench", "tick time of the default tree on a realistic cue stream"),
+    "cues": ("stargazer.cues.bench", "detector latency, false activations, classifier and speech P/R"),
+    "session": ("stargazer.session.bench", "real-time factor, memory and scores of whole sessions"),
+    "transport": ("stargazer.session.bench_transport", "Zenoh pub->sub latency and message rates"),
+    "faults": ("stargazer.session.bench_faults", "fault injection: violations, recoveries, continuity"),
+}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="target", metavar="TARGET", required=True)
+    for name, (module, help_text) in TARGETS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.add_argument("--json", metavar="PATH", help="also write the figures as JSON")
+        try:
+            mod = importlib.import_module(module)
+        except ModuleNotFoundError as err:
+            if err.name != module:
+                raise
+            p.set_defaults(_bench=None, _bench_missing=module)
+            continue
+        mod.add_arguments(p)
+        p.set_defaults(_bench=mod.run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args._bench is None:
+        print(f"stargazer bench {args.target}: not available in this build ({args._bench_missing} is missing)", file=sys.stderr)
+        return 2
+    return int(args._bench(args) or 0)
