@@ -48,13 +48,13 @@ def test_zenoh_delivers_in_order_and_drops_malformed():
         b.subscribe("plan", lambda t, m: got.append(m["seq"]))
         # wait until the subscription is known to the publisher
         assert wait_for(lambda: (a.publish("plan", {"seq": -1}), bool(got))[1])
-        got.clear()
         for i in range(300):
             a.publish("plan", {"seq": i})
         a.session.put("t/order/plan", b"not json")
         a.session.put("t/order/plan", b"[1,2,3]")
-        assert wait_for(lambda: len(got) == 300 and b.stats["dropped_malformed"] == 2)
-        assert got == list(range(300))
+        real = lambda: [s for s in got if s >= 0]  # noqa: E731  (probes were seq -1)
+        assert wait_for(lambda: len(real()) == 300 and b.stats["dropped_malformed"] == 2)
+        assert real() == list(range(300))
     finally:
         b.close()
         a.close()
