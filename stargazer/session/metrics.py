@@ -1,0 +1,210 @@
+"""Scores of one take, computed from its log records (``metrics.json``).
+
+Works on the records of a running session or on a finished log, so a replay or a log from
+another machine is scored the same way::
+
+    from stargazer.session.log import read_topics
+    m = compute_metrics(read_topics("out/session.mcap"), duration=60.0, wall_s=9.5,
+                        limits={"position_violations": 0, ...})
+    m["agreement"], m["shots"]["action"]["framing_error_p50"], m["transitions"][0]["latency_s"]
+
+What is measured:
+
+* ``shots`` / ``kinds``: time each shot (shot kind) was active and the framing error of the
+  *actual* camera pose (``/planner`` ``framing_error_actual``), p50/p95, fraction of width;
+* ``transitions``: every shot change with the cue that caused it, ``latency_s`` from that
+  cue's rising edge in ``/cues`` to the change, and ``settle_s`` from the change to the first
+  framing error within ``settle_tolerance``;
+* ``agreement``: fraction of the take in which the active shot kind (or name) matches the
+  scenario's expected shot (``/expected``);
+* ``planner``: solve time p50/p99, failures (status other than ``ok``);
+* ``limits``: 1 kHz limit violations (from :class:`~stargazer.robot.limits_check.LimitMonitor`);
+* ``recoveries``: times the arm had to stop (``/session/event`` kind ``stop``), by reason.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+import resource
+import sys
+from typing import Iterable, Mapping
+
+import numpy as np
+
+SETTLE_TOLERANCE = 0.05
+
+
+def _pct(values: Iterable[float], q: float) -> float | None:
+    v = [x for x in values if x is not None and math.isfinite(x)]
+    return float(np.percentile(v, q)) if v else None
+
+
+def peak_rss_mb() -> float:
+    """Peak resident memory of this process (MB)."""
+    ru = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return ru / (1024.0 * 1024.0) if sys.platform == "darwin" else ru / 1024.0
+
+
+def shot_intervals(shots: list[dict], duration: float) -> list[tuple[float, float, dict]]:
+    """``[(t0, t1, shot record)]`` from the ``/director/shot`` change records."""
+    out = []
+    for i, rec in enumerate(shots):
+        t0 = float(rec["t"])
+        t1 = float(shots[i + 1]["t"]) if i + 1 < len(shots) else max(duration, t0)
+        if t1 > t0 or i + 1 == len(shots):
+            out.append((t0, t1, rec))
+    return out
+
+
+def _step_lookup(times: list[float], values: list, t: float):
+    i = bisect.bisect_right(times, t + 1e-9) - 1
+    return values[i] if i >= 0 else None
+
+
+def _rising_edges(cues: list[dict]) -> dict[str, list[float]]:
+    edges: dict[str, list[float]] = {}
+    prev: dict[str, bool] = {}
+    for c in cues:
+        flags = c.get("flags", {}) or {}
+        for name in set(flags) | set(prev):
+            now = bool(flags.get(name, False))
+            if now and not prev.get(name, False):
+                edges.setdefault(name, []).append(float(c["t"]))
+            prev[name] = now
+    return edges
+
+
+def _cue_fired(edges: dict[str, list[float]], cue: str | None, t: float) -> float | None:
+    if not cue:
+        return None
+    names = [cue] + [n for n in edges if cue.startswith(n) or n.startswith(cue)]
+    best = None
+    for n in names:
+        ts = edges.get(n)
+        if not ts:
+            continue
+        i = bisect.bisect_right(ts, t + 1e-9) - 1
+        if i >= 0 and (best is None or ts[i] > best):
+            best = ts[i]
+    return best
+
+
+def compute_metrics(
+    records: Mapping[str, list[dict]],
+    *,
+    duration: float,
+    wall_s: float | None = None,
+    limits: Mapping[str, int] | None = None,
+    settle_tolerance: float = SETTLE_TOLERANCE,
+    extra: Mapping | None = None,
+) -> dict:
+    shots = list(records.get("/director/shot", []))
+    planner = list(records.get("/planner", []))
+    expected = list(records.get("/expected", []))
+    cues = list(records.get("/cues", []))
+    events = list(records.get("/session/event", []))
+    duration = float(duration)
+
+    intervals = shot_intervals(shots, duration)
+    # planner samples, grouped by the shot that was active
+    ptimes = [float(p["t"]) for p in planner]
+    per_shot: dict[str, dict] = {}
+    per_kind: dict[str, dict] = {}
+    for t0, t1, rec in intervals:
+        for key, table in ((rec.get("shot", "?"), per_shot), (rec.get("kind", "?"), per_kind)):
+            e = table.setdefault(key, {"time_s": 0.0, "_err": []})
+            e["time_s"] += t1 - t0
+            i0, i1 = bisect.bisect_left(ptimes, t0 - 1e-9), bisect.bisect_left(ptimes, t1 - 1e-9)
+            e["_err"].extend(planner[i].get("framing_error_actual") for i in range(i0, i1))
+    for table in (per_shot, per_kind):
+        for e in table.values():
+            errs = e.pop("_err")
+            e["time_s"] = round(e["time_s"], 4)
+            e["framing_error_p50"] = _pct(errs, 50)
+            e["framing_error_p95"] = _pct(errs, 95)
+            e["samples"] = sum(1 for x in errs if x is not None)
+
+    # transitions
+    edges = _rising_edges(cues)
+    transitions = []
+    changes = [iv for k, iv in enumerate(intervals) if k == 0 or iv[2].get("shot") != intervals[k - 1][2].get("shot")]
+    for i in range(1, len(changes)):
+        t0, _, rec = changes[i]
+        t1 = changes[i + 1][0] if i + 1 < len(changes) else duration
+        prev = changes[i - 1][2]
+        cue = rec.get("cue")
+        fired = _cue_fired(edges, cue, t0)
+        settle = None
+        j = bisect.bisect_left(ptimes, t0 - 1e-9)
+        while j < len(planner) and ptimes[j] < t1 + 1e-9:
+            err = planner[j].get("framing_error_actual")
+            if err is not None and err <= settle_tolerance:
+                settle = round(ptimes[j] - t0, 4)
+                break
+            j += 1
+        transitions.append({
+            "t": round(t0, 4), "cue": cue, "from": prev.get("shot"), "to": rec.get("shot"),
+            "from_kind": prev.get("kind"), "to_kind": rec.get("kind"),
+            "latency_s": None if fired is None else round(t0 - fired, 4),
+            "settle_s": settle,
+        })
+
+    # agreement with the scenario's expected shots, sampled every 10 ms
+    agreement = None
+    if expected and intervals:
+        et = [float(e["t"]) for e in expected]
+        ev = [e.get("shot") for e in expected]
+        st = [iv[0] for iv in intervals]
+        sv = [iv[2] for iv in intervals]
+        grid = np.arange(0.0, duration, 0.01)
+        hit = n = 0
+        for t in grid:
+            want = _step_lookup(et, ev, t)
+            if want is None:
+                continue
+            have = _step_lookup(st, sv, t)
+            n += 1
+            if have is not None and want in (have.get("kind"), have.get("shot")):
+                hit += 1
+        agreement = hit / n if n else None
+
+    solve = [float(p.get("solve_ms") or 0.0) for p in planner]
+    statuses: dict[str, int] = {}
+    for p in planner:
+        statuses[p.get("status", "?")] = statuses.get(p.get("status", "?"), 0) + 1
+
+    stops = [e for e in events if e.get("kind") == "stop"]
+    by_reason: dict[str, int] = {}
+    for e in stops:
+        r = e.get("reason") or str(e.get("message", "")).split(":")[0]
+        by_reason[r] = by_reason.get(r, 0) + 1
+
+    lim = {k: int(v) for k, v in (limits or {}).items()}
+    for k in ("position", "velocity", "acceleration", "jerk"):
+        lim.setdefault(f"{k}_violations", 0)
+
+    out = {
+        "duration_s": round(duration, 4),
+        "wall_s": None if wall_s is None else round(float(wall_s), 3),
+        "realtime_factor": None if not wall_s else round(duration / float(wall_s), 3),
+        "agreement": None if agreement is None else round(agreement, 4),
+        "shots": per_shot,
+        "kinds": per_kind,
+        "transitions": transitions,
+        "planner": {
+            "solve_ms_p50": _pct(solve, 50),
+            "solve_ms_p99": _pct(solve, 99),
+            "failures": sum(v for k, v in statuses.items() if k != "ok"),
+            "statuses": statuses,
+            "updates": len(planner),
+        },
+        "limits": lim,
+        "recoveries": len(stops),
+        "recoveries_by_reason": by_reason,
+        "events": {k: sum(1 for e in events if e.get("kind") == k) for k in sorted({e.get("kind") for e in events})},
+        "peak_rss_mb": round(peak_rss_mb(), 1),
+    }
+    if extra:
+        out.update(extra)
+    return out
