@@ -44,6 +44,11 @@ NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
 MAX_ZOOM = 10.0
 
 
+def suggest(word: str, choices) -> str:
+    """`` (did you mean 'x'?)`` for a close choice, else `` (choose a, b, c)``."""
+    return did_you_mean(word, choices) or f" (choose {', '.join(choices)})"
+
+
 class _Bad(Exception):
     """Internal: the problem was already reported; abandon this value."""
 
@@ -103,7 +108,7 @@ class Reader:
             self.error(loc, f"{field}: expected one of {', '.join(choices)}, got {type_name(value)}")
             raise _Bad
         if value not in choices:
-            self.error(loc, f"{field}: unknown {what} '{value}'{did_you_mean(value, choices)}")
+            self.error(loc, f"{field}: unknown {what} '{value}'{suggest(value, choices)}")
             raise _Bad
         return value
 
@@ -196,6 +201,7 @@ def parse_shot(doc: Any, stem: str, problems: Problems, file_loc: Location | Non
         return None
     # weights a user left out follow from the rules they did give
     weights = dict(weights)
+    weights.setdefault("smooth", DEFAULT_SMOOTH)
     weights.setdefault("pitch", 0.0 if pitch is FREE else 1.0)
     weights.setdefault("orientation", 0.0 if orientation.rule == "free" else 0.5)
     return Shot(
@@ -208,6 +214,8 @@ def parse_shot(doc: Any, stem: str, problems: Problems, file_loc: Location | Non
     )
 
 
+#: smoothness weight of a shot that gives none (the prototype's w_s; the paper printed 1.0)
+DEFAULT_SMOOTH = 2.0
 #: keep-out spheres around the instructor unless a shot says otherwise (cue point -> radius, m)
 DEFAULT_KEEPOUTS = {"head": 0.25, "torso": 0.3}
 
@@ -238,7 +246,7 @@ def _point_name(r: Reader, value: Any, loc: Location, field: str) -> str:
         r.error(loc, f"{field}: expected a cue point name, got {type_name(value)}")
         raise _Bad
     if value not in POINTS:
-        r.error(loc, f"{field}: unknown cue point '{value}'{did_you_mean(value, POINTS)}")
+        r.error(loc, f"{field}: unknown cue point '{value}'{suggest(value, POINTS)}")
         raise _Bad
     return value
 
@@ -304,8 +312,7 @@ def _prop(r: Reader, value: Any, loc: Location, field: str) -> str:
 
     s = r.text(value, loc, field)
     props = WORKCELL.props
-    r.check(s in props, loc, f"{field}: unknown prop '{s}'{did_you_mean(s, props)}"
-            + ("" if did_you_mean(s, props) else f" (known props: {', '.join(sorted(props))})"))
+    r.check(s in props, loc, f"{field}: unknown prop '{s}'{suggest(s, sorted(props))}")
     return s
 
 
@@ -439,7 +446,7 @@ def _keepouts(r: Reader, value: Any, loc: Location, field: str) -> dict[str, flo
         try:
             name = _point_name(r, k, doc.loc_of(k), f"{field}")
             out[name] = r.unit(parse_length, doc[k], doc.value_loc(k), f"{field}.{k}")
-            r.check(out[name] >= 0, doc.value_loc(k), f"{field}.{k}: a radius cannot be negative")
+            r.check(out[name] >= 0, doc.value_loc(k), f"{field}.{k}: a radius cannot be negative, got {out[name]:g} m")
         except _Bad:
             pass
     return out

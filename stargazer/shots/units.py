@@ -71,14 +71,14 @@ def parse_quantity(value: Any, dim: str, field: str) -> float:
     """Parse ``value`` as a quantity of dimension ``dim`` (a key of :data:`UNITS` or ``"number"``)."""
     if isinstance(value, bool) or value is None or not isinstance(value, (int, float, str)):
         got = "nothing" if value is None else _type_name(value)
-        raise UnitError(f"{field}: expected a {dim} such as '{EXAMPLES[dim]}', got {got}")
+        raise UnitError(f"{field}: expected {_a(dim)} such as '{EXAMPLES[dim]}', got {got}")
     if isinstance(value, (int, float)):
         number, unit, text = float(value), None, repr(value)
     else:
         text = value.strip()
         m = _QUANTITY.match(text)
         if not m:
-            raise UnitError(f"{field}: cannot read '{value}' as a {dim} (write e.g. '{EXAMPLES[dim]}')")
+            raise UnitError(f"{field}: cannot read '{value}' as {_a(dim)} (write e.g. '{EXAMPLES[dim]}')")
         try:
             number = _number(m.group("num").replace(" ", ""))
         except ZeroDivisionError:
@@ -101,8 +101,12 @@ def parse_quantity(value: Any, dim: str, field: str) -> float:
         return number * units[unit]
     other = _dimension_of(unit)
     if other is not None:
-        raise UnitError(f"{field}: '{value}' is a {other}; expected a {dim} ({_unit_list(dim)})")
-    raise UnitError(f"{field}: unknown unit '{unit}' in '{value}' (a {dim} takes {_unit_list(dim)})")
+        raise UnitError(f"{field}: '{value}' is {_a(other)}; expected {_a(dim)} ({_unit_list(dim)})")
+    raise UnitError(f"{field}: unknown unit '{unit}' in '{value}' ({_a(dim)} takes {_unit_list(dim)})")
+
+
+def _a(word: str) -> str:
+    return ("an " if word[0] in "aeiou" else "a ") + word
 
 
 def _fmt(x: float) -> str:
