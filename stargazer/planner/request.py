@@ -78,6 +78,8 @@ class CameraRequest:
     movement: str = "track"  # track | orbit | truck
     orbit: OrbitSpec | None = None
     keepouts: tuple[Sphere, ...] = ()
+    #: image width / height, for image-space framing
+    aspect: float = 16.0 / 9.0
 
     @property
     def fov(self) -> float:

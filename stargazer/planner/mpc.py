@@ -1,0 +1,521 @@
+"""The receding-horizon camera planner: one NLP over joint positions, built once.
+
+::
+
+    planner = CameraPlanner()                       # PlannerConfig(horizon=10, dt=0.1, solver="ipopt")
+    planner.reset(q)
+    res = planner.update(PlannerInput(t, q, dq, request))
+    smoother.set_target(res.q, res.dq)              # the waypoint one dt ahead
+
+The decision variables are the joint positions ``q_1 .. q_N`` (``q_0`` is the measured
+configuration); the camera pose at every step comes from the CasADi FK
+(:mod:`stargazer.planner.casadi_fk`), so reachability, joint limits and conditioning live
+inside the problem instead of in a recovery move.  A shot only changes *parameter values*:
+subject position and velocity (constant-velocity prediction over the horizon), desired
+distance, image target and field of view, pitch target, ground-plane look direction, every
+weight (0 = off), orbit reference points, keep-out spheres and the table plane.
+
+Costs (mean over the horizon; each scaled so that the default :class:`Weights` balance):
+
+* smoothness (the paper's ``|x_{k+1} - x_k|^2``, plus camera acceleration and joint
+  acceleration/jerk, which the paper's single step could not see);
+* desired distance ``(|x - s| - D)^2``;
+* pitch ``(down . unit(s - x) - sin p*)^2``;
+* ground-plane orientation: the camera heading ``h = z_xy - y_xy`` (the optical axis and
+  the image's down axis projected on the ground; with a level horizon ``|h| = cos p + sin p
+  >= 1`` so it never vanishes, even looking straight down) against ``look_dir``, as
+  ``|h| - h . d`` (proportional to ``1 - cos`` of the heading error);
+* image framing ``|unit(R^T (s - x)) - d*|^2`` with ``d*`` the ray through ``image_target``;
+* level horizon: the square of the camera x axis' z component (well defined everywhere);
+* orbit: ``|x - ref_k|^2`` towards the arc reference of each step.
+
+Constraints: joint position bounds, joint velocity and acceleration bounds (first and
+second differences, within the smoother's limits so the plan is trackable), and - softened
+with exact L1 penalties so the problem is always feasible - keep-out spheres, the table
+plane and a floor on the camera manipulability ``sqrt(det(J J^T))`` at selected steps.
+Elbow (q4) and wrist (q6) keep a margin from their singular stretched/folded positions as
+plain bounds (cheap conditioning proxies); the exact floor is ``log det(J J^T)`` through
+a symbolic LDL^T of the 6x6 matrix.
+
+Solver failure or timeout never raises: the result has status ``"fallback"`` and follows
+the previous plan, shifted by one step and slowed down (velocities decay geometrically),
+so the arm neither jumps nor leaves its limits.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .casadi_fk import CameraFK
+from .framing import desired_direction, framing_error
+from .request import CameraRequest, OrbitSpec, PlannerInput, PlanResult
+
+FAR = 1.0e3  # where unused keep-out spheres are parked
+
+
+@dataclass
+class PlannerConfig:
+    horizon: int = 10
+    dt: float = 0.1
+    solver: str = "ipopt"  # ipopt | sqpmethod | fatrop
+    max_iter: int = 40
+    #: wall-clock budget per solve (s); beyond it the solve counts as failed
+    time_limit: float = 0.05
+    max_keepouts: int = 3
+    #: keep the camera this far above the table plane (m)
+    table_margin: float = 0.08
+    #: floor on sqrt(det(J J^T)) of the camera frame
+    min_manipulability: float = 0.02
+    #: horizon steps (1-based) carrying the exact manipulability floor
+    manipulability_steps: tuple[int, ...] = (1, 5, 10)
+    #: conditioning proxies: elbow q4 <= elbow_max, wrist q6 >= wrist_min (rad)
+    elbow_max: float = -0.35
+    wrist_min: float = 0.35
+    #: fraction of the smoother's (camera-scaled) velocity limits the plan may use
+    velocity_fraction: float = 0.9
+    #: fraction of the smoother's acceleration limits the plan may use (second differences)
+    acceleration_fraction: float = 0.8
+    #: velocity decay per step of the fallback plan
+    fallback_decay: float = 0.6
+    #: weight of the orbit reference term (used when movement == "orbit")
+    orbit_weight: float = 20.0
+    level_weight: float = 50.0
+    #: rest posture and its (small) weight: resolves the 7th degree of freedom
+    rest_q: tuple[float, ...] = (0.0, 0.0, 0.0, -2.0, 0.0, 2.3, 0.785)
+    rest_weight: float = 2e-3
+    ipopt_options: dict = field(default_factory=dict)
+    #: compile the NLP's functions to C with CasADi's JIT (needs a C compiler; falls back if none)
+    jit: bool = False
+
+
+# scales that make the default weights (smooth 1, distance 0.2, pitch 1, orientation 0.5,
+# framing 1) comparable: ~3 % of width off-target costs about as much as 4 cm of distance error
+_S_DIST = 10.0
+_S_PITCH = 5.0
+_S_ORIENT = 5.0
+_S_FRAME = 100.0
+_S_VEL = 0.5  # camera speed (m/s)^2
+_S_ACC = 0.05  # camera acceleration (m/s^2)^2
+_S_QACC = 0.01  # joint acceleration
+_S_QJERK = 1e-4  # joint jerk
+_S_QVEL = 0.01  # joint speed
+_RHO = 1.0e3  # L1 penalty on slack of soft constraints
+
+
+def _snorm(v, eps=1e-6):
+    return ca.sqrt(ca.sumsqr(v) + eps)
+
+
+def _ldl_pivots(M):
+    n = M.shape[0]
+    L = [[None] * n for _ in range(n)]
+    D = [None] * n
+    for j in range(n):
+        s = M[j, j]
+        for k in range(j):
+            s = s - L[j][k] ** 2 * D[k]
+        D[j] = s
+        for i in range(j + 1, n):
+            s = M[i, j]
+            for k in range(j):
+                s = s - L[i][k] * L[j][k] * D[k]
+            L[i][j] = s / D[j]
+    return D
+
+
+class _Params:
+    """Named slices of the parameter vector."""
+
+    def __init__(self):
+        self.slices: dict[str, slice] = {}
+        self.n = 0
+
+    def add(self, name, size):
+        self.slices[name] = slice(self.n, self.n + size)
+        self.n += size
+
+    def sym(self, P, name):
+        return P[self.slices[name]]
+
+
+class CameraPlanner:
+    """Receding-horizon planner; ``update`` re-solves the same NLP with new parameters."""
+
+    def __init__(self, kin=None, config: PlannerConfig | None = None):
+        if kin is None:
+            from ..robot.kinematics import default_kinematics
+
+            kin = default_kinematics()
+        self.kin = kin
+        self.config = config or PlannerConfig()
+        if self.config.horizon < 1:
+            raise ValueError("horizon must be >= 1")
+        from ..robot.smoother import camera_limits
+
+        self.limits = camera_limits(kin.limits)
+        self.fk = CameraFK(kin)
+        self._build()
+        self._fail_next = 0
+        #: why the last fallback happened (solver status), for logs and benchmarks
+        self.last_failure: str | None = None
+        self._orbit_starts: dict[float, tuple[float, np.ndarray]] = {}
+        self.reset(None)
+
+    # -- public API ---------------------------------------------------------------------
+    def reset(self, q=None) -> None:
+        """Forget the previous plan (and warm start); ``q`` seeds the next warm start."""
+        self._prev: np.ndarray | None = None
+        self._lam_x = None
+        self._lam_g = None
+        if q is not None:
+            q = np.clip(np.asarray(q, float), self.limits.lower, self.limits.upper)
+            self._prev = np.tile(q, (self.config.horizon + 1, 1))
+        self._orbit_starts.clear()
+
+    def fail_next(self, n: int = 1) -> None:
+        """Test hook: make the next ``n`` solves fail as if the solver had timed out."""
+        self._fail_next += int(n)
+
+    def update(self, inp: PlannerInput) -> PlanResult:
+        cfg = self.config
+        N, dt = cfg.horizon, cfg.dt
+        lim = self.limits
+        q0 = np.clip(np.asarray(inp.q, float), lim.lower, lim.upper)
+        vmax = lim.velocity * cfg.velocity_fraction
+        dq0 = np.clip(np.asarray(inp.dq, float), -vmax, vmax)
+        req = inp.request
+        if self._prev is None:
+            self._prev = np.tile(q0, (N + 1, 1))
+        warm = self._shifted(q0)
+        t_start = time.perf_counter()
+        status = "ok"
+        sol_q = None
+        cost = float("nan")
+        try:
+            if not np.all(np.isfinite(q0)) or not np.all(np.isfinite(req.subject)):
+                raise _SolveFailed("non-finite input")
+            p = self._parameters(inp.t, q0, dq0, req)
+            lbx, ubx = self._bounds(q0)
+            x0 = np.concatenate([np.clip(warm[1:].ravel(), lbx[: 7 * N], ubx[: 7 * N]), np.zeros(self._nslack)])
+            if self._fail_next > 0:
+                self._fail_next -= 1
+                raise _SolveFailed("injected failure")
+            kw = {}
+            if self._lam_x is not None and cfg.solver == "ipopt":
+                kw = {"lam_x0": self._lam_x, "lam_g0": self._lam_g}
+            sol = self._solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg, **kw)
+            stats = self._solver.stats()
+            elapsed = time.perf_counter() - t_start
+            x = np.array(sol["x"]).ravel()
+            Q = x[: 7 * N].reshape(N, 7)
+            ok = bool(stats.get("success", False)) or stats.get("return_status") in (
+                "Solved_To_Acceptable_Level",
+            )
+            if not ok or elapsed > cfg.time_limit * 1.5 or not np.all(np.isfinite(Q)):
+                raise _SolveFailed(str(stats.get("return_status", "failed")))
+            sol_q = np.vstack([q0, Q])
+            if not self._within_limits(sol_q, vmax):
+                raise _SolveFailed("solution outside limits")
+            cost = float(sol["f"])
+            self._lam_x = np.array(sol["lam_x"]).ravel()
+            self._lam_g = np.array(sol["lam_g"]).ravel()
+        except _SolveFailed as err:
+            self.last_failure = str(err)
+            self._lam_x = self._lam_g = None
+            status = "fallback"
+            sol_q = self._fallback(q0, dq0, warm)
+        solve_ms = (time.perf_counter() - t_start) * 1000.0
+        self._prev = sol_q
+        q1 = sol_q[1]
+        q2 = sol_q[2] if N >= 2 else sol_q[1] + (sol_q[1] - sol_q[0])
+        dq1 = np.clip((q2 - sol_q[0]) / (2 * dt), -vmax, vmax)
+        T1 = self.kin.camera_pose(q1)
+        subj = np.asarray(req.subject, float) + np.asarray(req.subject_velocity, float) * dt
+        if req.movement == "orbit" and req.orbit is not None:
+            subj = np.asarray(req.orbit.center, float)
+        fe = framing_error(T1, req, subject=subj)
+        return PlanResult(
+            q=q1.copy(),
+            dq=dq1,
+            dt=dt,
+            trajectory=sol_q.copy(),
+            status=status,
+            solve_ms=solve_ms,
+            cost=cost,
+            framing_error=fe,
+            camera_position=T1[:3, 3].copy(),
+        )
+
+    # -- fallback -------------------------------------------------------------------------
+    def _shifted(self, q0):
+        """The previous plan shifted one step, re-anchored at the measured ``q0``."""
+        prev = self._prev
+        steps = np.diff(prev, axis=0)  # N velocities * dt
+        steps = np.vstack([steps[1:], steps[-1:]])
+        out = q0 + np.vstack([np.zeros(7), np.cumsum(steps, axis=0)])
+        return np.clip(out, self.limits.lower, self.limits.upper)
+
+    def _fallback(self, q0, dq0, warm):
+        """Follow the shifted previous plan, slowing down: no jump, always within limits."""
+        cfg = self.config
+        vmax = self.limits.velocity * cfg.velocity_fraction
+        steps = np.diff(warm, axis=0)
+        # never faster than the current motion either: start from the measured velocity
+        out = [q0]
+        decay = cfg.fallback_decay
+        for k in range(cfg.horizon):
+            step = steps[k] * decay ** (k + 1)
+            if k == 0:
+                step = 0.5 * (step + dq0 * cfg.dt * decay)
+            step = np.clip(step, -vmax * cfg.dt, vmax * cfg.dt)
+            out.append(np.clip(out[-1] + step, self.limits.lower, self.limits.upper))
+        return np.array(out)
+
+    def _within_limits(self, traj, vmax, tol=1e-6):
+        lim = self.limits
+        if np.any(traj < lim.lower - tol) or np.any(traj > lim.upper + tol):
+            return False
+        return bool(np.all(np.abs(np.diff(traj, axis=0)) <= vmax * self.config.dt + tol))
+
+    # -- orbit ----------------------------------------------------------------------------
+    def orbit_reference(self, orbit: OrbitSpec, t: float, camera_now: np.ndarray) -> np.ndarray:
+        """Camera reference on the arc at time ``t`` (start azimuth remembered per ``orbit.t0``)."""
+        c = np.asarray(orbit.center, float)
+        key = float(orbit.t0)
+        if key not in self._orbit_starts:
+            d = camera_now - c
+            self._orbit_starts[key] = (math.atan2(d[1], d[0]), camera_now.copy())
+            for old in [k for k in self._orbit_starts if k != key]:
+                del self._orbit_starts[old]
+        az0, p0 = self._orbit_starts[key]
+        tau = min(max((t - orbit.t0) / max(orbit.duration, 1e-6), 0.0), 1.0)
+        s = tau * tau * tau * (10 - 15 * tau + 6 * tau * tau)  # minimum-jerk progress along the arc
+        az = az0 + orbit.direction * orbit.arc * s
+        on_arc = c + orbit.radius * np.array(
+            [math.cos(orbit.pitch) * math.cos(az), math.cos(orbit.pitch) * math.sin(az), math.sin(orbit.pitch)]
+        )
+        # ease from where the camera was onto the arc over the first 20 % (no kink at the start)
+        b = min(tau / 0.2, 1.0)
+        b = b * b * (3 - 2 * b)
+        return (1 - b) * p0 + b * on_arc
+
+    # -- NLP ------------------------------------------------------------------------------
+    def _build(self):
+        cfg = self.config
+        N, dt, K = cfg.horizon, cfg.dt, cfg.max_keepouts
+        P = _Params()
+        for name, size in [
+            ("q0", 7), ("dq0", 7), ("s", 3), ("vs", 3), ("D", 1), ("dcam", 3), ("sinp", 1), ("look", 2),
+            ("w_smooth", 1), ("w_dist", 1), ("w_pitch", 1), ("w_orient", 1), ("w_frame", 1), ("w_level", 1),
+            ("w_ref", 1), ("ref", 3 * N), ("spheres", 4 * K), ("table_z", 1), ("x0", 3), ("vc0", 3),
+        ]:
+            P.add(name, size)
+        self._P = P
+        p = ca.SX.sym("p", P.n)
+        g = lambda n: P.sym(p, n)  # noqa: E731
+        Q = ca.SX.sym("Q", 7 * N)
+        msteps = [k for k in cfg.manipulability_steps if 1 <= k <= N]
+        n_slack = N * K + N + len(msteps)
+        S = ca.SX.sym("S", n_slack)
+        self._nslack = n_slack
+        q0, dq0 = g("q0"), g("dq0")
+        qs = [q0] + [Q[7 * k : 7 * k + 7] for k in range(N)]
+        rest = ca.DM(cfg.rest_q)
+        J = 0
+        cons = []
+        x_prev, vc_prev = g("x0"), g("vc0")
+        v_prev = dq0
+        a_prev = ca.DM.zeros(7)
+        spheres = g("spheres")
+        ref = g("ref")
+        look = g("look")
+        down = ca.DM([0, 0, -1])
+        si = 0
+        for k in range(1, N + 1):
+            qk = qs[k]
+            x, R = self.fk.pose(qk)
+            s_k = g("s") + g("vs") * (k * dt)
+            v = (qk - qs[k - 1]) / dt
+            a = (v - v_prev) / dt
+            vc = (x - x_prev) / dt
+            ac = (vc - vc_prev) / dt
+            smooth = (
+                _S_VEL * ca.sumsqr(vc) + _S_ACC * ca.sumsqr(ac) + _S_QACC * ca.sumsqr(a)
+                + _S_QJERK * ca.sumsqr((a - a_prev) / dt) + _S_QVEL * ca.sumsqr(v)
+            )
+            r = s_k - x
+            dist = _snorm(r)
+            u = r / dist
+            frame = ca.sumsqr(ca.mtimes(R.T, u) - g("dcam"))
+            pitch = (ca.dot(down, u) - g("sinp")) ** 2
+            h = R[0:2, 2] - R[0:2, 1]
+            orient = _snorm(h) - ca.dot(h, look)
+            level = R[2, 0] ** 2
+            J += (
+                g("w_smooth") * smooth
+                + g("w_dist") * _S_DIST * (dist - g("D")) ** 2
+                + g("w_pitch") * _S_PITCH * pitch
+                + g("w_orient") * _S_ORIENT * orient
+                + g("w_frame") * _S_FRAME * frame
+                + g("w_level") * level
+                + g("w_ref") * ca.sumsqr(x - ref[3 * (k - 1) : 3 * k])
+                + cfg.rest_weight * ca.sumsqr(qk - rest)
+            )
+            for j in range(K):
+                c = spheres[4 * j : 4 * j + 3]
+                rad = spheres[4 * j + 3]
+                cons.append(ca.sumsqr(x - c) - rad**2 + S[si])
+                si += 1
+            cons.append(x[2] - g("table_z") - cfg.table_margin + S[si])
+            si += 1
+            if k in msteps:
+                Jk = self.fk._jacobian_sx(qk)
+                piv = _ldl_pivots(ca.mtimes(Jk, Jk.T))
+                cons.append(sum(ca.log(ca.fmax(d, 1e-12)) for d in piv) - 2 * math.log(cfg.min_manipulability) + S[si])
+                si += 1
+            x_prev, vc_prev, v_prev, a_prev = x, vc, v, a
+        J = J / N + _RHO * ca.sum1(S)
+        # velocity limits as linear constraints on the differences
+        for k in range(1, N + 1):
+            cons.append(qs[k] - qs[k - 1])
+        # acceleration limits on the second differences (v_0 is the measured velocity)
+        for k in range(1, N + 1):
+            v_prev_k = dq0 if k == 1 else (qs[k - 1] - qs[k - 2]) / dt
+            cons.append((qs[k] - qs[k - 1]) / dt - v_prev_k)
+        gvec = ca.vertcat(*cons)
+        n_soft = N * K + N + len(msteps)
+        vmax = self.limits.velocity * cfg.velocity_fraction * dt
+        amax = self.limits.acceleration * cfg.acceleration_fraction * dt
+        self._lbg = np.concatenate([np.zeros(n_soft), np.tile(-vmax, N), np.tile(-amax, N)])
+        self._ubg = np.concatenate([np.full(n_soft, np.inf), np.tile(vmax, N), np.tile(amax, N)])
+        nlp = {"x": ca.vertcat(Q, S), "p": p, "f": J, "g": gvec}
+        self._solver = self._make_solver(nlp)
+        self._cost_fn = ca.Function("cost", [nlp["x"], p], [J, ca.gradient(J, nlp["x"])], ["x", "p"], ["f", "grad"])
+
+    def _make_solver(self, nlp):
+        cfg = self.config
+        if cfg.solver == "ipopt":
+            opts = {
+                "ipopt.print_level": 0,
+                "print_time": False,
+                "ipopt.sb": "yes",
+                "ipopt.max_iter": cfg.max_iter,
+                "ipopt.max_wall_time": cfg.time_limit,
+                "ipopt.tol": 1e-5,
+                "ipopt.acceptable_tol": 1e-3,
+                "ipopt.acceptable_iter": 3,
+                "ipopt.mu_strategy": "adaptive",
+                "ipopt.warm_start_init_point": "yes",
+                "ipopt.warm_start_bound_push": 1e-6,
+                "ipopt.warm_start_mult_bound_push": 1e-6,
+                "ipopt.mu_init": 1e-4,
+            }
+            opts.update({f"ipopt.{k}": v for k, v in cfg.ipopt_options.items()})
+            if cfg.jit:
+                opts.update({"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}})
+            return ca.nlpsol("camera", "ipopt", nlp, opts)
+        if cfg.solver == "sqpmethod":
+            opts = {
+                "qpsol": "qrqp",
+                "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+                "print_header": False,
+                "print_iteration": bool(cfg.ipopt_options.get("_print", False)),
+                "print_status": False,
+                "print_time": False,
+                "max_iter": cfg.max_iter,
+                "hessian_approximation": "exact",
+                "convexify_strategy": "regularize",
+                "error_on_fail": False,
+            }
+            return ca.nlpsol("camera", "sqpmethod", nlp, opts)
+        if cfg.solver == "fatrop":
+            opts = {"print_time": False, "fatrop.print_level": 0, "structure_detection": "auto",
+                    "fatrop.max_iter": cfg.max_iter, "error_on_fail": False}
+            return ca.nlpsol("camera", "fatrop", nlp, opts)
+        raise ValueError(f"unknown solver {cfg.solver!r} (ipopt, sqpmethod, fatrop)")
+
+    def _bounds(self, q0):
+        cfg, lim = self.config, self.limits
+        lo = lim.lower.copy()
+        hi = lim.upper.copy()
+        hi[3] = min(hi[3], cfg.elbow_max)
+        lo[5] = max(lo[5], cfg.wrist_min)
+        # never make the current configuration infeasible: the bounds open up to include it
+        lo = np.minimum(lo, q0)
+        hi = np.maximum(hi, q0)
+        N = cfg.horizon
+        lbx = np.concatenate([np.tile(lo, N), np.zeros(self._nslack)])
+        ubx = np.concatenate([np.tile(hi, N), np.full(self._nslack, np.inf)])
+        return lbx, ubx
+
+    def _parameters(self, t, q0, dq0, req: CameraRequest) -> np.ndarray:
+        cfg = self.config
+        N, dt, K = cfg.horizon, cfg.dt, cfg.max_keepouts
+        P = self._P
+        p = np.zeros(P.n)
+
+        def put(name, value):
+            p[P.slices[name]] = np.ravel(np.asarray(value, float))
+
+        w = req.weights
+        T0 = self.kin.camera_pose(q0)
+        x0 = T0[:3, 3]
+        Jc = self.kin.camera_jacobian(q0)
+        put("q0", q0)
+        put("dq0", dq0)
+        put("x0", x0)
+        put("vc0", Jc[:3] @ dq0)
+        aspect = float(getattr(req, "aspect", 16 / 9))
+        put("dcam", desired_direction(req.image_target, req.fov, aspect))
+        look = req.look_dir
+        w_orient = w.orientation
+        if look is None or not np.all(np.isfinite(look)) or np.linalg.norm(np.asarray(look, float)[:2]) < 1e-9:
+            look, w_orient = np.array([1.0, 0.0]), 0.0
+        look = np.asarray(look, float)[:2]
+        look = look / np.linalg.norm(look)
+        put("look", look)
+        pitch = req.pitch
+        w_pitch = w.pitch if pitch is not None else 0.0
+        w_dist, D = w.distance, req.desired_distance()
+        w_ref = 0.0
+        refs = np.tile(x0, N)
+        subject = np.asarray(req.subject, float)
+        vs = np.asarray(req.subject_velocity, float)
+        if req.movement == "orbit" and req.orbit is not None:
+            o = req.orbit
+            subject = np.asarray(o.center, float)
+            vs = np.zeros(3)
+            D, w_dist = o.radius, max(w_dist, 0.2)
+            pitch, w_pitch = o.pitch, max(w_pitch, 1.0)
+            w_orient = 0.0
+            w_ref = cfg.orbit_weight
+            refs = np.concatenate([self.orbit_reference(o, t + k * dt, x0) for k in range(1, N + 1)])
+        put("s", subject)
+        put("vs", vs if np.all(np.isfinite(vs)) else np.zeros(3))
+        put("D", D)
+        put("sinp", math.sin(pitch) if pitch is not None else 0.0)
+        put("w_smooth", w.smooth)
+        put("w_dist", w_dist)
+        put("w_pitch", w_pitch)
+        put("w_orient", w_orient)
+        put("w_frame", w.framing)
+        put("w_level", cfg.level_weight)
+        put("w_ref", w_ref)
+        put("ref", refs)
+        sph = np.tile([FAR, FAR, FAR, 0.0], K)
+        for j, sphere in enumerate(req.keepouts[:K]):
+            sph[4 * j : 4 * j + 4] = [*np.asarray(sphere.center, float), float(sphere.radius)]
+        put("spheres", sph)
+        from ..workcell import WORKCELL
+
+        put("table_z", getattr(req, "table_z", WORKCELL.table_z))
+        return p
+
+
+class _SolveFailed(Exception):
+    pass
