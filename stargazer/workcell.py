@@ -28,12 +28,6 @@ class Workcell:
     instructor_home: np.ndarray = field(default_factory=lambda: np.array([1.75, 0.0, -0.05]))
     #: height of the instructor's eyes above the table when standing upright
     eye_height: float = 0.62
-    #: named props on the table (their centres), which shots can frame (``subject: {prop: tray}``)
-    props: dict = field(default_factory=lambda: {
-        "model": np.array([1.25, 0.0, 0.05]),
-        "tray": np.array([1.1, -0.45, 0.03]),
-        "tools": np.array([1.1, 0.45, 0.04]),
-    })
 
     @property
     def table_near_x(self) -> float:

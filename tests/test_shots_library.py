@@ -245,9 +245,9 @@ def test_over_the_shoulder_is_pure_yaml(lib):
 
 
 def test_a_new_yaml_shot_needs_no_python(tmp_path):
-    (tmp_path / "tray-overview.yaml").write_text(
+    (tmp_path / "mug-overview.yaml").write_text(
         "kind: custom\n"
-        "subject: {prop: tray, size: 30 cm}\n"
+        "subject: {prop: mug, size: 30 cm}\n"
         "framing: {distance: 45 cm, place: lower_third}\n"
         "pitch: 60 deg\n"
         "orientation: {direction: [1, 1]}\n"
@@ -258,13 +258,13 @@ def test_a_new_yaml_shot_needs_no_python(tmp_path):
         "  tight: {zoom: 3x}\n"
     )
     lib = ShotLibrary.load(DEFAULT_DIR, tmp_path)
-    shot = lib.get("tray-overview")
+    shot = lib.get("mug-overview")
     assert shot.kind == "custom" and shot.min_dwell == pytest.approx(1.5)
     c = cues()
     r = shot.request(c, Modifiers(), ShotContext(t=1.0))
-    from stargazer.workcell import WORKCELL
+    from stargazer.robot.scene import prop_position
 
-    np.testing.assert_allclose(r.subject, WORKCELL.props["tray"])
+    np.testing.assert_allclose(r.subject, prop_position("mug"))
     assert r.desired_distance() == pytest.approx(0.45)
     assert r.image_target == pytest.approx((0.5, 2 / 3))
     np.testing.assert_allclose(r.look_dir, [math.sqrt(0.5)] * 2)
@@ -278,9 +278,9 @@ def test_a_new_yaml_shot_needs_no_python(tmp_path):
 
 
 def test_props_can_come_from_the_context(tmp_path):
-    (tmp_path / "p.yaml").write_text("kind: object\nsubject: {prop: model}\n")
+    (tmp_path / "p.yaml").write_text("kind: object\nsubject: {prop: box}\n")
     shot = ShotLibrary.load(DEFAULT_DIR, tmp_path).get("p")
-    r = shot.request(cues(), Modifiers(), ShotContext(t=0.0, props={"model": [1.0, 0.2, 0.1]}))
+    r = shot.request(cues(), Modifiers(), ShotContext(t=0.0, props={"box": [1.0, 0.2, 0.1]}))
     np.testing.assert_allclose(r.subject, [1.0, 0.2, 0.1])
     assert shot.request(cues(), Modifiers(), ShotContext(t=0.0, props={})) is None
 

@@ -78,7 +78,8 @@ class Modifiers:
 class ShotContext:
     """What a shot knows besides the cues: the time, when it became active, and memory.
 
-    ``props`` maps prop names to positions; ``None`` uses :data:`stargazer.workcell.WORKCELL`.
+    ``props`` maps prop names to positions; ``None`` uses the props of
+    :mod:`stargazer.robot.scene` (the simulated workcell).
     """
 
     t: float
@@ -183,11 +184,7 @@ class SubjectSpec:
                 if p is not None:
                     break
         elif self.prop is not None:
-            if props is None:
-                from ..workcell import WORKCELL
-
-                props = WORKCELL.props
-            p = props.get(self.prop)
+            p = (default_props() if props is None else props).get(self.prop)
         elif self.fixed is not None:
             p = self.fixed
         if p is None:
@@ -212,6 +209,13 @@ class OrbitParams:
     arc: float = math.pi / 4
     duration: float = 10.0
     direction: int = 1
+
+
+def default_props() -> dict[str, np.ndarray]:
+    """Prop name -> centre, from the simulated workcell (:mod:`stargazer.robot.scene`)."""
+    from ..robot.scene import PROPS
+
+    return {name: prop.center.copy() for name, prop in PROPS.items()}
 
 
 def _unit2(v: Any) -> np.ndarray | None:

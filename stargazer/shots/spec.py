@@ -308,10 +308,10 @@ def _subject(r: Reader, value: Any, loc: Location, field: str) -> SubjectSpec | 
 
 
 def _prop(r: Reader, value: Any, loc: Location, field: str) -> str:
-    from ..workcell import WORKCELL
+    from .shot import default_props
 
     s = r.text(value, loc, field)
-    props = WORKCELL.props
+    props = default_props()
     r.check(s in props, loc, f"{field}: unknown prop '{s}'{suggest(s, sorted(props))}")
     return s
 
