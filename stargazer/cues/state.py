@@ -33,6 +33,9 @@ class Utterance:
     text: str
     start: float
     end: float
+    #: an intent label already decided upstream ("tight", "high", "normal", "none"), e.g. the
+    #: prototype's ``{"shotType": ...}`` packets; ``None`` = classify ``text``
+    intent: str | None = None
 
 
 @dataclass(frozen=True)
@@ -47,6 +50,9 @@ class InstructorState:
     utterances: tuple[Utterance, ...] = ()
     #: image size of the gesture webcam the landmarks are in (width, height)
     image_size: tuple[int, int] = (1280, 720)
+    #: side -> pointing confidence decided upstream (the prototype's MediaPipe sender sends
+    #: only which hands point); used by the detectors when ``landmarks`` lacks that side
+    pointing: Mapping[str, float] = field(default_factory=dict)
 
     def joint(self, name: str) -> np.ndarray | None:
         if name not in JOINTS:
@@ -60,8 +66,10 @@ class InstructorState:
             "joints": {k: [float(x) for x in v] for k, v in self.joints.items()},
             "head_direction": None if self.head_direction is None else [float(x) for x in self.head_direction],
             "landmarks": {k: np.asarray(v, float).round(2).tolist() for k, v in self.landmarks.items()},
-            "utterances": [{"text": u.text, "start": u.start, "end": u.end} for u in self.utterances],
+            "utterances": [{"text": u.text, "start": u.start, "end": u.end, **({"intent": u.intent} if u.intent else {})}
+                           for u in self.utterances],
             "image_size": list(self.image_size),
+            **({"pointing": {k: float(v) for k, v in self.pointing.items()}} if self.pointing else {}),
         }
 
     @classmethod
@@ -71,6 +79,7 @@ class InstructorState:
             joints={k: np.asarray(v, float) for k, v in d.get("joints", {}).items()},
             head_direction=None if d.get("head_direction") is None else np.asarray(d["head_direction"], float),
             landmarks={k: np.asarray(v, float) for k, v in d.get("landmarks", {}).items()},
-            utterances=tuple(Utterance(u["text"], u["start"], u["end"]) for u in d.get("utterances", [])),
+            utterances=tuple(Utterance(u["text"], u["start"], u["end"], u.get("intent")) for u in d.get("utterances", [])),
             image_size=tuple(d.get("image_size", (1280, 720))),
+            pointing={k: float(v) for k, v in d.get("pointing", {}).items()},
         )

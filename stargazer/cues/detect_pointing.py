@@ -1,0 +1,146 @@
+"""Pointing detectors: per-hand pointing, its focus, and the finger sweep (truck cue).
+
+Per frame the classifier's confidence on the hand's 21 landmarks is evidence *for* pointing
+(``>= threshold``), *against* (``< release_threshold``) or, in between, against only while not
+pointing yet (hysteresis).  ``on_frames`` consecutive frames for switch on, ``off_frames``
+against to switch off; a hand missing from the webcam for less than ``hold_missing_s`` keeps
+its state::
+
+    p = Pointing(classifier, threshold=0.85, release_threshold=0.5, on_frames=3, off_frames=4,
+                 hold_missing_s=0.25)
+    p.update(state)        # {'left': False, 'right': True}
+    p.confidence["right"]  # this frame's classifier output (None if the hand was not seen)
+
+    focus = pointing_focus(tip, wrist, 0.12)   # 12 cm beyond the tip along wrist -> tip
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from .filters import FrameHysteresis
+from .state import SIDES, InstructorState
+
+
+def pointing_focus(tip: np.ndarray, wrist: np.ndarray, distance: float) -> np.ndarray | None:
+    """``tip + distance * unit(tip - wrist)``; None when tip and wrist coincide."""
+    d = np.asarray(tip, float) - np.asarray(wrist, float)
+    n = float(np.linalg.norm(d))
+    if n < 1e-4:
+        return None
+    return np.asarray(tip, float) + distance * d / n
+
+
+def valid_landmarks(lm) -> np.ndarray | None:
+    if lm is None:
+        return None
+    a = np.asarray(lm, float)
+    if a.shape != (21, 2) or not np.isfinite(a).all():
+        return None
+    return a
+
+
+class Pointing:
+    """Per-hand pointing state from landmarks (or an upstream confidence)."""
+
+    def __init__(self, classifier, threshold: float, release_threshold: float, on_frames: int,
+                 off_frames: int, hold_missing_s: float):
+        self.classifier = classifier
+        self.threshold, self.release_threshold = threshold, release_threshold
+        self.hold_missing_s = hold_missing_s
+        self.filters = {s: FrameHysteresis(on_frames, off_frames) for s in SIDES}
+        self.confidence: dict[str, float | None] = {s: None for s in SIDES}
+        self.started: dict[str, float] = {s: -1.0 for s in SIDES}
+        self._last_seen: dict[str, float | None] = {s: None for s in SIDES}
+
+    def _classifier(self):
+        if self.classifier is None:
+            from .pointing import PointingClassifier
+
+            self.classifier = PointingClassifier.load_default()
+        return self.classifier
+
+    def update(self, state: InstructorState) -> dict[str, bool]:
+        out = {}
+        for side in SIDES:
+            f = self.filters[side]
+            conf = None
+            lm = valid_landmarks(state.landmarks.get(side))
+            if lm is not None:
+                c = self._classifier().confidence(lm)
+                conf = float(c) if np.isfinite(c) else None
+            elif side in state.pointing:
+                c = float(state.pointing[side])
+                conf = c if np.isfinite(c) and 0.0 <= c <= 1.0 else None
+            self.confidence[side] = conf
+            was = f.state
+            if conf is None:
+                seen = self._last_seen[side]
+                if seen is not None and state.t - seen > self.hold_missing_s:
+                    f.reset()
+                out[side] = f.update(None)
+            else:
+                self._last_seen[side] = state.t
+                if conf >= self.threshold:
+                    ev = True
+                elif conf < self.release_threshold:
+                    ev = False
+                else:
+                    ev = None if f.state else False
+                out[side] = f.update(ev)
+            if out[side] and not was:
+                self.started[side] = state.t
+        return out
+
+
+class Sweep:
+    """A pointing fingertip moving fast and straight in the ground plane (truck cue)."""
+
+    def __init__(self, window_s: float, min_speed: float, min_straightness: float, release_speed: float,
+                 release_s: float):
+        self.window_s, self.min_speed, self.min_straightness = window_s, min_speed, min_straightness
+        self.release_speed, self.release_s = release_speed, release_s
+        self._trace = {s: deque() for s in SIDES}
+        self.active = {s: False for s in SIDES}
+        self._slow_since: dict[str, float | None] = {s: None for s in SIDES}
+        self.speed = {s: 0.0 for s in SIDES}
+        self.direction: dict[str, np.ndarray | None] = {s: None for s in SIDES}
+
+    def update(self, t: float, side: str, pointing: bool, tip: np.ndarray | None) -> bool:
+        tr = self._trace[side]
+        if not pointing or tip is None:
+            tr.clear()
+            self.active[side] = False
+            self.speed[side], self.direction[side] = 0.0, None
+            return False
+        tr.append((t, np.asarray(tip[:2], float)))
+        while tr and tr[0][0] < t - self.window_s:
+            tr.popleft()
+        span = tr[-1][0] - tr[0][0] if len(tr) > 1 else 0.0
+        if span < 0.6 * self.window_s:
+            return self.active[side]
+        P = np.array([p for _, p in tr])
+        # straightness on a decimated, locally averaged trace: sensor jitter is not path
+        idx = np.linspace(0, len(P) - 1, min(6, len(P))).round().astype(int)
+        Q = np.array([P[max(0, i - 1):i + 2].mean(axis=0) for i in idx])
+        net = Q[-1] - Q[0]
+        span = float(np.mean([tr[i][0] for i in idx[-1:]]) - np.mean([tr[i][0] for i in idx[:1]])) or span
+        path = float(np.linalg.norm(np.diff(Q, axis=0), axis=1).sum())
+        speed = float(np.linalg.norm(net)) / span
+        straight = float(np.linalg.norm(net)) / path if path > 1e-9 else 0.0
+        self.speed[side] = speed
+        self.direction[side] = net / np.linalg.norm(net) if np.linalg.norm(net) > 1e-6 else None
+        if not self.active[side]:
+            if speed >= self.min_speed and straight >= self.min_straightness:
+                self.active[side], self._slow_since[side] = True, None
+        else:
+            if speed < self.release_speed:
+                if self._slow_since[side] is None:
+                    self._slow_since[side] = t
+                if t - self._slow_since[side] >= self.release_s:
+                    self.active[side] = False
+            else:
+                self._slow_since[side] = None
+        return self.active[side]

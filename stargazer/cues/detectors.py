@@ -1,0 +1,163 @@
+"""Instructor frames in, cues out: the detectors the director's trees read.
+
+:class:`CueDetector` runs the small detectors of ``detect_hands``, ``detect_pointing``,
+``detect_body`` and ``detect_speech`` on each :class:`~stargazer.cues.state.InstructorState`
+and assembles one :class:`~stargazer.cues.cueset.Cues` (vocabulary in ``cueset.py``)::
+
+    det = CueDetector()                        # parameters from detectors.yaml
+    det = CueDetector(params="tuned.yaml")     # a user file overrides any subset (located errors)
+    for state in frames:
+        cues = det.update(state)               # optional: camera_position=[x, y, z] for facing_camera
+        cues.flag("point_right"), cues.point("pointing_focus"), cues.value("hands_spread")
+
+Frames must come in time order; a frame older than the previous one, or with a non-finite
+time, is ignored (counted in ``det.ignored``) and the previous cues are returned.  Joints
+that are missing or not finite are treated as missing; the sides never mix.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from .cueset import Cues
+from .detect_body import Facing, Torso
+from .detect_hands import HandSpread, HandTracker, HiddenHand, RaiseHand, finite_joint
+from .detect_pointing import Pointing, Sweep, pointing_focus
+from .detect_speech import SpeechIntents
+from .params import DetectorParams
+from .state import SIDES, InstructorState
+
+
+class CueDetector:
+    def __init__(self, params: str | Path | Mapping | DetectorParams | None = None, *,
+                 pointing_classifier=None, intent_classifier=None):
+        p = params if isinstance(params, DetectorParams) else DetectorParams.load(params)
+        self.params = p
+        self.hands = HandTracker(p.hands.hold_missing_s)
+        self.spread = HandSpread(p.hands.window_s, p.hands.spread_min, p.hands.spread_max, p.hands.spread_default)
+        self.torso = Torso(p.torso.time_constant_s, p.torso.min_shoulder_width)
+        self.pointing = Pointing(pointing_classifier, p.pointing.threshold, p.pointing.release_threshold,
+                                 p.pointing.on_frames, p.pointing.off_frames, p.pointing.hold_missing_s)
+        self.raise_hand = RaiseHand(p.raise_hand.margin, p.raise_hand.release_margin, p.raise_hand.min_frames)
+        self.sweep = Sweep(p.sweep.window_s, p.sweep.min_speed, p.sweep.min_straightness,
+                           p.sweep.release_speed, p.sweep.release_s)
+        self.hidden = HiddenHand(p.hidden.behind, p.hidden.missing_s, p.hidden.near_plane,
+                                 p.hidden.debounce_s, p.hidden.min_on_s)
+        self.facing = Facing(p.facing.angle_deg, p.facing.release_deg, p.facing.debounce_s, p.facing.camera)
+        self.speech = SpeechIntents(intent_classifier, p.speech.hold_s, p.speech.speaking_s)
+        self._t: float | None = None
+        self._last_body = -math.inf
+        self._last_head = -math.inf
+        self._last_hands = {s: -math.inf for s in SIDES}
+        self._last_person = -math.inf
+        self._head: tuple[float, np.ndarray] | None = None
+        self._torso_pt: tuple[float, np.ndarray] | None = None
+        self.ignored = 0
+        self.cues = Cues(t=0.0)
+
+    def update(self, state: InstructorState, camera_position=None) -> Cues:
+        t = state.t
+        if not isinstance(t, (int, float)) or not math.isfinite(t) or (self._t is not None and t < self._t):
+            self.ignored += 1
+            return self.cues
+        self._t = float(t)
+        p = self.params
+        self.hands.update(state)
+        flags: dict[str, bool] = {}
+        points: dict[str, np.ndarray] = {}
+        values: dict = {}
+
+        # visibility -----------------------------------------------------------------
+        any_joint = any(finite_joint(state, j) is not None for j in state.joints)
+        if any_joint:
+            self._last_body = t
+        head = finite_joint(state, "head")
+        if head is not None:
+            self._last_head, self._head = t, (t, head)
+        for s in SIDES:
+            if self.hands.seen_now(s):
+                self._last_hands[s] = t
+        if head is not None or any(self.hands.seen_now(s) for s in SIDES):
+            self._last_person = t
+        hold = p.subject.visible_hold_s
+        flags["head_visible"] = t - self._last_head <= hold
+        flags["hands_visible"] = all(finite_joint(state, f"wrist_{s}") is not None or t - self._last_hands[s] <= hold
+                                     for s in SIDES)
+        flags["subject_lost"] = t - self._last_body > p.subject.lost_s or t - self._last_person > p.subject.lost_s
+
+        # torso ------------------------------------------------------------------------
+        normal = self.torso.update(state)
+        if normal is not None:
+            values["torso_normal"] = normal.copy()
+        spine = finite_joint(state, "spine_mid")
+        if spine is not None:
+            self._torso_pt = (t, spine)
+        if self._torso_pt is not None and t - self._torso_pt[0] <= p.hands.hold_missing_s:
+            points["torso"] = self._torso_pt[1]
+        if self._head is not None and t - self._head[0] <= p.hands.hold_missing_s:
+            h = self._head[1]
+            points["head"] = h
+            fwd = np.zeros(3) if normal is None else np.array([-normal[0], -normal[1], 0.0])
+            points["eyes"] = h + np.array([0.0, 0.0, -0.04]) + 0.08 * fwd
+
+        # hands ------------------------------------------------------------------------
+        tips = {s: self.hands.tip(s) for s in SIDES}
+        wrists = {s: self.hands.wrist(s) for s in SIDES}
+        for s in SIDES:
+            if tips[s] is not None:
+                points[f"fingertip_{s}"] = tips[s]
+        if tips["left"] is not None and tips["right"] is not None:
+            points["hands_mid"] = 0.5 * (tips["left"] + tips["right"])
+            points["fingertip_mid"] = points["hands_mid"].copy()
+        elif tips["left"] is not None or tips["right"] is not None:
+            points["hands_mid"] = (tips["left"] if tips["left"] is not None else tips["right"]).copy()
+        values["hands_spread"] = self.spread.update(t, tips["left"], tips["right"])
+
+        raised = self.raise_hand.update(state, self.hands)
+        for s in SIDES:
+            flags[f"raise_hand_{s}"] = raised[s]
+        flags["raise_hand"] = raised["left"] or raised["right"]
+
+        chest = None if normal is None else -normal
+        hidden = self.hidden.update(state, self.hands, chest)
+        flags["hand_hidden"] = hidden["left"] or hidden["right"]
+
+        # pointing ---------------------------------------------------------------------
+        pointing = self.pointing.update(state)
+        for s in SIDES:
+            flags[f"point_{s}"] = pointing[s]
+            c = self.pointing.confidence[s]
+            values[f"pointing_confidence_{s}"] = 0.0 if c is None else c
+        flags["point"] = pointing["left"] or pointing["right"]
+        flags["two_hand_point"] = pointing["left"] and pointing["right"]
+        active = [s for s in SIDES if pointing[s]]
+        if active:
+            side = max(active, key=lambda s: self.pointing.started[s])
+            values["pointing_side"] = side
+            if tips[side] is not None:
+                points["pointing_tip"] = tips[side]
+                if wrists[side] is not None:
+                    f = pointing_focus(tips[side], wrists[side], p.pointing.focus_distance)
+                    if f is not None:
+                        points["pointing_focus"] = f
+        sweeping = {s: self.sweep.update(t, s, pointing[s], tips[s]) for s in SIDES}
+        flags["sweep"] = sweeping["left"] or sweeping["right"]
+        sweep_side = next((s for s in active if sweeping[s]), active[0] if active else None)
+        if sweep_side is not None:
+            values["sweep_speed"] = self.sweep.speed[sweep_side]
+            d = self.sweep.direction[sweep_side]
+            if d is not None:
+                values["sweep_direction"] = d.copy()
+        else:
+            values["sweep_speed"] = 0.0
+
+        # face and speech -----------------------------------------------------------------
+        flags["facing_camera"] = self.facing.update(state, camera_position)
+        flags.update(self.speech.update(state))
+
+        self.cues = Cues(t=float(t), flags=flags, points=points, values=values)
+        return self.cues

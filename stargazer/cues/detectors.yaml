@@ -1,0 +1,55 @@
+# Cue detector parameters (stargazer/cues/detectors.py).  Override any subset with
+# CueDetector(params="my.yaml"); unknown keys and bad values are reported as file:line:col.
+# Times are seconds of the frames' own clock, distances metres in the robot base frame.
+
+hands:
+  window_s: 5.0            # hand spread: samples of the last 5 s
+  spread_min: 0.10         # clip of the mean distance of the hands to their centroid
+  spread_max: 0.25
+  spread_default: 0.15     # until window_s of data exists
+  hold_missing_s: 0.5      # a lost hand keeps its last position this long (never the other hand's)
+
+torso:
+  time_constant_s: 0.35    # exponential smoothing of the shoulder-line normal
+  min_shoulder_width: 0.12 # shoulders closer than this (seen edge-on) give no direction
+
+pointing:
+  threshold: 0.85          # classifier confidence for a pointing frame
+  release_threshold: 0.5   # below this a frame counts against pointing (hysteresis band between)
+  on_frames: 3             # consecutive pointing frames to switch on (prototype: about 7)
+  off_frames: 4            # consecutive non-pointing frames to switch off (prototype: about 10)
+  hold_missing_s: 0.25     # landmarks lost for less than this keep the state
+  focus_distance: 0.12     # pointing focus: this far beyond the fingertip along wrist -> tip
+
+raise_hand:
+  margin: 0.05             # hand tip this far above its shoulder
+  release_margin: 0.0      # hysteresis: falls back below shoulder + release_margin
+  min_frames: 2            # consecutive frames (hold-free flag; the tree applies the 1 s hold)
+
+sweep:
+  window_s: 0.5            # fingertip trace examined
+  min_speed: 0.15          # mean horizontal speed over the window, m/s
+  min_straightness: 0.8    # net displacement / path length
+  release_speed: 0.07      # below this for release_s the sweep ends
+  release_s: 0.3
+
+hidden:
+  behind: 0.04             # hand this far behind the chest plane
+  missing_s: 0.25          # or missing this long while the torso is tracked ...
+  near_plane: 0.15         # ... having last been seen within this of the chest plane
+  debounce_s: 0.2          # condition must hold this long
+  min_on_s: 0.3            # the flag then stays true at least this long
+
+facing:
+  angle_deg: 20.0          # head direction within this of the camera
+  release_deg: 28.0
+  debounce_s: 0.25
+  camera: [0.55, 0.0, 0.45] # where the robot camera is when the caller does not say
+
+speech:
+  hold_s: 0.6              # speech_* flags stay true this long after an utterance is classified
+  speaking_s: 2.0          # 'speaking' stays true this long after an utterance ends
+
+subject:
+  lost_s: 0.5              # no skeleton (or no head and no hands) this long -> subject_lost
+  visible_hold_s: 0.2      # hands_visible / head_visible tolerate gaps this short

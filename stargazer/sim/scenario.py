@@ -1,0 +1,420 @@
+"""Scenario scripts: a timeline of instructor actions, and the shots they should produce.
+
+A scenario is a YAML file (format in ``stargazer/sim/SCENARIOS.md``).  Bundled scenarios are
+named by their file stem::
+
+    sc = Scenario.load("lego")                 # stargazer/sim/scenarios/lego.yaml
+    sc.duration                                # seconds
+    sc.expected_shot(12.0)                     # 'action' | 'instructor' | 'object' | 'truck' | 'orbit'
+    sc.expected_modifiers(12.0)                # ('normal'|'tight', 'standard'|'high')
+    sc.expected_intervals()                    # [(t0, t1, kind), ...] covering [0, duration]
+    bundled_scenarios()                        # ['clay', 'hmd', 'lego', 'skateboard', 'smoke']
+
+Errors in a scenario file raise :class:`~stargazer.errors.UserError` located at
+``file:line:col`` (all problems of a file are reported at once).
+
+The expected shot follows the paper's behaviour: a raised hand (held 1 s) gives an instructor
+shot that persists until the instructor points; pointing gives an object shot while it lasts,
+a horizontal finger sweep a truck, two-hand pointing an orbit; otherwise an action shot.
+Speech asks for tight framing or a high angle until a hand is hidden behind the body (reset).
+Each change is expected at the moment the cue becomes recognisable (the gesture is formed,
+plus the documented hold), not when the motion starts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import Location, Problems, UserError, did_you_mean
+from ..workcell import WORKCELL
+from ..yamlsrc import LocDict, LocList, load_yaml
+
+SHOT_KINDS = ("action", "instructor", "object", "truck", "orbit")
+FRAMINGS = ("normal", "tight")
+ANGLES = ("standard", "high")
+HAND_POSES = ("open", "relaxed", "grasp", "pinch", "fist", "point", "flat")
+INTENTS = ("tight", "high", "normal", "none")
+
+#: action -> (blocking, {field: (type, default)})  ``None`` default = required
+_NUM = (int, float)
+ACTIONS: dict[str, tuple[bool, dict[str, tuple[Any, Any]]]] = {
+    "idle": (True, {"duration": (_NUM, 2.0), "pose": (str, "relaxed")}),
+    "work": (True, {"duration": (_NUM, None), "region": ("target", "table"), "radius": (_NUM, 0.12),
+                    "pose": (str, "grasp"), "speed": (_NUM, 0.25), "hands": (str, "both")}),
+    "raise_hand": (True, {"hand": (str, "right"), "duration": (_NUM, 3.5), "reach": (_NUM, 1.2), "pose": (str, "open")}),
+    "point": (True, {"hand": (str, "right"), "target": ("target", None), "duration": (_NUM, 3.5), "reach": (_NUM, 0.8)}),
+    "sweep": (True, {"hand": (str, "right"), "from": ("target", None), "to": ("target", None),
+                     "hold": (_NUM, 1.2), "duration": (_NUM, None), "reach": (_NUM, 0.8)}),
+    "present_two_hands": (True, {"target": ("target", None), "duration": (_NUM, 10.0), "reach": (_NUM, 1.0),
+                                 "separation": (_NUM, 0.24)}),
+    "hide_hand": (True, {"hand": (str, "left"), "duration": (_NUM, 2.2), "reach": (_NUM, 1.0)}),
+    "walk_to": (True, {"position": ("target", None), "speed": (_NUM, 0.5)}),
+    "say": (False, {"text": (str, None), "intent": (str, "none"), "duration": (_NUM, 0.0), "offset": (_NUM, 0.3)}),
+    "turn": (False, {"yaw": (_NUM, None), "duration": (_NUM, 1.0), "offset": (_NUM, 0.0)}),
+    "look_at_camera": (False, {"duration": (_NUM, 2.0), "offset": (_NUM, 0.0)}),
+}
+_COMMON = {"do", "t", "expect", "wait", "note"}
+
+#: how long after a gesture is formed its cue is expected to take effect (seconds)
+REACTION = {"raise_hand": 1.0, "point": 0.3, "sweep": 0.5, "present_two_hands": 0.4,
+            "say": 0.6, "hide_hand": 0.5, "look_at_camera": 0.6, "release": 0.4}
+SPEAKING_RATE = 2.6  # words per second for ``say`` without a duration
+
+
+@dataclass
+class Action:
+    """One timeline entry, resolved: absolute start/end and every field with its default."""
+
+    kind: str
+    start: float
+    end: float
+    args: dict[str, Any]
+    location: Location
+    #: shot kind the paper's behaviour expects while this action runs (None: inherit)
+    expect: str | None = None
+
+    def arg(self, name: str) -> Any:
+        return self.args[name]
+
+    @property
+    def blocking(self) -> bool:
+        return ACTIONS[self.kind][0] or bool(self.args.get("wait"))
+
+    @property
+    def onset(self) -> float:
+        """When the gesture is formed (start + reach), the physical start being ``start``."""
+        return self.start + float(self.args.get("reach", 0.0))
+
+
+@dataclass
+class Scenario:
+    name: str
+    description: str
+    actions: list[Action]
+    props: dict[str, np.ndarray]
+    duration: float
+    seed: int = 0
+    camera: np.ndarray = field(default_factory=lambda: np.array([0.55, 0.0, 0.45]))
+    instructor_home: np.ndarray = field(default_factory=lambda: WORKCELL.instructor_home[:2].copy())
+    path: str = "<scenario>"
+    _intervals: list = field(default_factory=list, repr=False)
+    _mod_intervals: list = field(default_factory=list, repr=False)
+
+    # ----------------------------------------------------------------- loading
+    @classmethod
+    def load(cls, path_or_name: str | Path) -> "Scenario":
+        """Load a scenario file, or a bundled scenario by name (``"lego"``)."""
+        p = Path(path_or_name)
+        if not p.suffix and not p.exists():
+            names = bundled_scenarios()
+            if str(path_or_name) not in names:
+                raise UserError(f"unknown scenario '{path_or_name}'{did_you_mean(str(path_or_name), names)}; "
+                                f"bundled: {', '.join(names)}")
+            p = _bundled_dir() / f"{path_or_name}.yaml"
+        doc = load_yaml(p)
+        return cls.from_doc(doc, str(p), default_name=p.stem)
+
+    @classmethod
+    def from_doc(cls, doc: Any, path: str, default_name: str = "scenario") -> "Scenario":
+        problems = Problems()
+        top = Location(path, 1, 1)
+        if not isinstance(doc, LocDict):
+            raise UserError("a scenario must be a mapping with a 'timeline'", top)
+        known = {"name", "description", "seed", "props", "timeline", "camera", "instructor"}
+        for k in doc:
+            if k not in known:
+                problems.add(doc.loc_of(k), f"unknown key '{k}'{did_you_mean(str(k), known)}")
+        props: dict[str, np.ndarray] = {"table": WORKCELL.table_center + np.array([0.15, 0.0, 0.03])}
+        raw_props = doc.get("props", {})
+        if not isinstance(raw_props, LocDict):
+            problems.add(doc.value_loc("props"), "'props' must map names to [x, y, z] points")
+            raw_props = {}
+        for name, v in raw_props.items():
+            pt = _point(v, raw_props.value_loc(name), problems, props=None)
+            if pt is not None:
+                props[str(name)] = pt
+        camera = np.array([0.55, 0.0, 0.45])
+        if "camera" in doc:
+            c = _point(doc["camera"], doc.value_loc("camera"), problems, props=None)
+            camera = c if c is not None else camera
+        home = WORKCELL.instructor_home[:2].copy()
+        if "instructor" in doc:
+            ins = doc["instructor"]
+            if isinstance(ins, LocDict) and "position" in ins:
+                hp = _point(ins["position"], ins.value_loc("position"), problems, props=None, dims=2)
+                home = hp if hp is not None else home
+            else:
+                problems.add(doc.value_loc("instructor"), "'instructor' must be a mapping with 'position: [x, y]'")
+        seed = doc.get("seed", 0)
+        if not isinstance(seed, int) or isinstance(seed, bool):
+            problems.add(doc.value_loc("seed"), "'seed' must be an integer")
+            seed = 0
+        timeline = doc.get("timeline")
+        if not isinstance(timeline, LocList) or not timeline:
+            problems.add(doc.value_loc("timeline") if "timeline" in doc else top,
+                         "'timeline' must be a non-empty list of actions")
+            problems.raise_if_any()
+        actions: list[Action] = []
+        cursor = 0.0
+        stand = home.copy()
+        for i, entry in enumerate(timeline):
+            loc = timeline.loc_at(i)
+            a = _action(entry, loc, problems, props, cursor)
+            if a is None:
+                continue
+            if a.kind == "walk_to":
+                p = a.args["position"]
+                goal = p[:2].copy() if np.isnan(p[2]) else np.array([home[0], p[1]])
+                a.args["goal"] = goal
+                a.end = a.start + max(1.0, float(np.linalg.norm(goal - stand)) / a.args["speed"] * 1.6)
+                stand = goal
+            if a.blocking:
+                if a.start < cursor - 1e-9:
+                    problems.add(entry.value_loc("t"), f"'t: {a.start:g}' starts before the previous action ends ({cursor:g} s)")
+                cursor = a.end
+            actions.append(a)
+        problems.raise_if_any()
+        duration = max([cursor] + [a.end for a in actions])
+        sc = cls(name=str(doc.get("name", default_name)), description=str(doc.get("description", "")),
+                 actions=actions, props=props, duration=float(duration), seed=int(seed), camera=camera,
+                 instructor_home=home, path=path)
+        sc._label()
+        return sc
+
+    # ------------------------------------------------------------- expectation
+    def _label(self) -> None:
+        """Compute the expected shot and modifier timelines (see module docstring)."""
+        events: list[tuple[float, int, str, Any]] = []  # (t, order, what, value)
+        for a in self.actions:
+            k = a.kind
+            if k == "raise_hand":
+                events.append((a.onset + REACTION["raise_hand"], 1, "subject", "instructor"))
+            elif k == "point":
+                events.append((a.onset + REACTION["point"], 1, "subject", a.expect or "object"))
+                events.append((a.end - a.args["reach"] * 0.5 + REACTION["release"], 0, "release", None))
+            elif k == "sweep":
+                events.append((a.onset + REACTION["point"], 1, "subject", "object"))
+                events.append((a.onset + a.args["hold"] + REACTION["sweep"], 1, "subject", a.expect or "truck"))
+                events.append((a.end - a.args["reach"] * 0.5 + REACTION["release"], 0, "release", None))
+            elif k == "present_two_hands":
+                events.append((a.onset + REACTION["present_two_hands"], 1, "subject", a.expect or "orbit"))
+                events.append((a.end - a.args["reach"] * 0.5 + REACTION["release"], 0, "release", None))
+            elif k == "say":
+                intent = a.args["intent"]
+                if intent == "tight":
+                    events.append((a.end + REACTION["say"], 2, "framing", "tight"))
+                elif intent == "high":
+                    events.append((a.end + REACTION["say"], 2, "angle", "high"))
+                elif intent == "normal":
+                    events.append((a.end + REACTION["say"], 2, "framing", "normal"))
+                    events.append((a.end + REACTION["say"], 2, "angle", "standard"))
+            elif k == "hide_hand":
+                t = a.onset + REACTION["hide_hand"]
+                events.append((t, 2, "framing", "normal"))
+                events.append((t, 2, "angle", "standard"))
+            elif k == "look_at_camera":
+                events.append((a.start + a.args["duration"] * 0.25 + REACTION["look_at_camera"], 1, "look", True))
+                events.append((a.end + REACTION["release"], 0, "look", False))
+            elif k == "work" and a.expect:
+                events.append((a.start, 1, "subject", a.expect))
+        events.sort(key=lambda e: (e[0], e[1]))
+        subject, framing, angle, looking = "action", "normal", "standard", False
+        t_prev = 0.0
+        shots: list[list] = []
+        mods: list[list] = []
+
+        def emit(t1: float) -> None:
+            t0 = max(0.0, t_prev)
+            t1 = min(self.duration, t1)
+            if t1 <= t0:
+                return
+            kind = "instructor" if looking else subject
+            for lst, val in ((shots, kind), (mods, (framing, angle))):
+                if lst and lst[-1][2] == val and abs(lst[-1][1] - t0) < 1e-9:
+                    lst[-1][1] = t1
+                else:
+                    lst.append([t0, t1, val])
+
+        for t, _, what, val in events:
+            emit(t)
+            t_prev = max(t_prev, min(t, self.duration))
+            if what == "subject":
+                subject = val
+            elif what == "release":
+                if subject in ("object", "truck", "orbit"):
+                    subject = "action"
+            elif what == "framing":
+                framing = val
+            elif what == "angle":
+                angle = val
+            elif what == "look":
+                looking = val
+        emit(self.duration)
+        self._intervals = [tuple(x) for x in shots]
+        self._mod_intervals = [tuple(x) for x in mods]
+
+    def expected_intervals(self) -> list[tuple[float, float, str]]:
+        """Consecutive ``(t0, t1, kind)`` intervals covering ``[0, duration]``."""
+        return list(self._intervals)
+
+    def expected_modifier_intervals(self) -> list[tuple[float, float, tuple[str, str]]]:
+        """Consecutive ``(t0, t1, (framing, angle))`` intervals covering ``[0, duration]``."""
+        return list(self._mod_intervals)
+
+    def expected_shot(self, t: float) -> str:
+        """Shot kind the paper's behaviour expects at session time ``t``."""
+        return _lookup(self._intervals, t, "action")
+
+    def expected_modifiers(self, t: float) -> tuple[str, str]:
+        """``(framing, angle)`` expected at ``t``."""
+        return _lookup(self._mod_intervals, t, ("normal", "standard"))
+
+    def shot_fractions(self) -> dict[str, float]:
+        """Fraction of the duration spent in each expected shot kind."""
+        out = {k: 0.0 for k in SHOT_KINDS}
+        for t0, t1, k in self._intervals:
+            out[k] += (t1 - t0) / self.duration
+        return out
+
+    def actions_of(self, kind: str) -> list[Action]:
+        return [a for a in self.actions if a.kind == kind]
+
+    def utterances(self) -> list[tuple[float, float, str, str]]:
+        """``(start, end, text, intent)`` of every ``say``."""
+        return [(a.start, a.end, a.args["text"], a.args["intent"]) for a in self.actions if a.kind == "say"]
+
+
+def _lookup(intervals, t, default):
+    for t0, t1, v in intervals:
+        if t0 <= t < t1:
+            return v
+    if intervals and t >= intervals[-1][1]:
+        return intervals[-1][2]
+    return default
+
+
+def _point(v, loc, problems, props, dims=3):
+    """Parse ``[x, y, z]`` (or a prop name when ``props`` is given)."""
+    if isinstance(v, str) and props is not None:
+        if v in props:
+            return props[v].copy()
+        problems.add(loc, f"unknown prop '{v}'{did_you_mean(v, props)}; props: {', '.join(sorted(props))}")
+        return None
+    if props is not None and isinstance(v, list) and len(v) == 2:
+        v = list(v) + [None]
+        if all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v[:2]) and all(np.isfinite(v[:2])):
+            return np.array([v[0], v[1], np.nan])  # z unknown: a ground-plane position
+        v = v[:2]
+    if (isinstance(v, list) and len(v) == dims and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+            and all(np.isfinite(v))):
+        return np.asarray(v, float)
+    what = "a prop name or " if props is not None else ""
+    problems.add(loc, f"expected {what}a list of {dims} numbers, got {v!r}")
+    return None
+
+
+def _action(entry, loc, problems, props, cursor) -> Action | None:
+    if not isinstance(entry, LocDict) or "do" not in entry:
+        problems.add(loc, "each timeline entry must be a mapping with 'do: ACTION'")
+        return None
+    kind = entry["do"]
+    if kind not in ACTIONS:
+        problems.add(entry.value_loc("do"), f"unknown action '{kind}'{did_you_mean(str(kind), ACTIONS)}; "
+                     f"actions: {', '.join(ACTIONS)}")
+        return None
+    blocking, spec = ACTIONS[kind]
+    ok = True
+    args: dict[str, Any] = {}
+    for k in entry:
+        if k not in spec and k not in _COMMON:
+            problems.add(entry.loc_of(k), f"unknown field '{k}' for '{kind}'{did_you_mean(str(k), list(spec) + list(_COMMON))}")
+            ok = False
+    for name, (typ, default) in spec.items():
+        if name not in entry:
+            if default is None:
+                problems.add(loc, f"'{kind}' needs '{name}'")
+                ok = False
+            args[name] = default
+            continue
+        v, vloc = entry[name], entry.value_loc(name)
+        if typ == "target":
+            pt = _point(v, vloc, problems, props)
+            ok &= pt is not None
+            if pt is not None and np.isnan(pt[2]) and kind != "walk_to":
+                pt[2] = WORKCELL.table_z + 0.03
+            args[name] = pt
+        elif typ is str:
+            if not isinstance(v, str):
+                problems.add(vloc, f"'{name}' must be text, got {v!r}")
+                ok = False
+            args[name] = v
+        else:
+            if isinstance(v, bool) or not isinstance(v, typ) or not np.isfinite(v) or v < 0:
+                problems.add(vloc, f"'{name}' must be a non-negative number, got {v!r}")
+                ok = False
+            elif name in ("duration", "speed") and v == 0 and kind not in ("say",):
+                problems.add(vloc, f"'{name}' must be positive")
+                ok = False
+            args[name] = v
+        if name == "hand" and isinstance(v, str) and v not in ("left", "right"):
+            problems.add(vloc, f"'hand' must be 'left' or 'right'{did_you_mean(v, ['left', 'right'])}")
+            ok = False
+        if name == "hands" and isinstance(v, str) and v not in ("both", "left", "right"):
+            problems.add(vloc, "'hands' must be 'both', 'left' or 'right'")
+            ok = False
+        if name == "pose" and isinstance(v, str) and v not in HAND_POSES:
+            problems.add(vloc, f"unknown hand pose '{v}'{did_you_mean(v, HAND_POSES)}; poses: {', '.join(HAND_POSES)}")
+            ok = False
+        if name == "intent" and isinstance(v, str) and v not in INTENTS:
+            problems.add(vloc, f"unknown intent '{v}'{did_you_mean(v, INTENTS)}; intents: {', '.join(INTENTS)}")
+            ok = False
+    if "turn" == kind and ok and abs(args["yaw"]) > 90:
+        pass
+    expect = entry.get("expect")
+    if expect is not None and expect not in SHOT_KINDS:
+        problems.add(entry.value_loc("expect"), f"unknown shot kind '{expect}'{did_you_mean(str(expect), SHOT_KINDS)}")
+        ok = False
+    wait = entry.get("wait", False)
+    if not isinstance(wait, bool):
+        problems.add(entry.value_loc("wait"), "'wait' must be true or false")
+        ok = False
+    if "t" in entry:
+        t = entry["t"]
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or not np.isfinite(t) or t < 0:
+            problems.add(entry.value_loc("t"), f"'t' must be a non-negative number of seconds, got {t!r}")
+            return None
+        start = float(t)
+    else:
+        start = cursor + (float(args.get("offset", 0.0) or 0.0) if not blocking else 0.0)
+    if not ok:
+        return None
+    args["wait"] = wait
+    if kind == "say" and not args["duration"]:
+        args["duration"] = max(0.8, len(args["text"].split()) / SPEAKING_RATE)
+    if kind == "sweep":
+        dist = float(np.linalg.norm(args["to"] - args["from"]))
+        args["sweep_time"] = float(args["duration"])
+        dur = args["reach"] + args["hold"] + args["duration"] + args["reach"] * 0.8
+        if dist / max(args["duration"], 1e-6) > 0.6:
+            problems.add(entry.value_loc("duration"), f"sweep of {dist:.2f} m in {args['duration']:g} s is faster than a hand moves (0.6 m/s)")
+            return None
+    elif kind == "walk_to":
+        dur = 1.0  # replaced by the caller, which knows where the instructor stands
+    else:
+        dur = float(args["duration"])
+    return Action(kind=kind, start=start, end=start + dur, args=args, location=loc, expect=expect)
+
+
+def _bundled_dir() -> Path:
+    return Path(str(resources.files("stargazer.sim") / "scenarios"))
+
+
+def bundled_scenarios() -> list[str]:
+    """Names of the scenarios shipped in ``stargazer/sim/scenarios``."""
+    d = _bundled_dir()
+    return sorted(p.stem for p in d.glob("*.yaml")) if d.is_dir() else []
