@@ -327,3 +327,37 @@ def test_a_user_modifier_file_adds_a_modifier(tmp_path):
     wide = req(lib, "object", mods=Modifiers(framing="wide", angle="low"))
     assert wide.desired_distance() == pytest.approx(1.5 * base.desired_distance())
     assert wide.pitch == pytest.approx(math.radians(-10)) and wide.weights.pitch == 0.0
+
+
+def test_switching_to_a_fallback_point_does_not_look_like_motion(lib):
+    mem: dict = {}
+    for k in range(10):
+        req(lib, "action", cues(t=k * 0.1), memory=mem)
+    # the midpoint disappears: the right fingertip (0.2 m away) is framed, without a velocity spike
+    r = req(lib, "action", cues(t=1.0, points={"hands_mid": None, "fingertip_left": None}), memory=mem)
+    np.testing.assert_allclose(r.subject, [1.3, -0.05, 0.1])
+    np.testing.assert_allclose(r.subject_velocity, 0.0)
+
+
+def test_hold_request_stops_the_prediction(lib):
+    mem: dict = {}
+    for k in range(5):
+        r = req(lib, "object", cues(t=k * 0.1, points={"pointing_focus": np.array([1.1 + 0.03 * k, 0, 0.05])}), memory=mem)
+    assert np.linalg.norm(r.subject_velocity) > 0.05
+    held = lib.hold_request(r)
+    np.testing.assert_allclose(held.subject_velocity, 0.0)
+    np.testing.assert_allclose(held.subject, r.subject)
+    assert held.desired_distance() == r.desired_distance()
+
+
+def test_a_shot_override_can_reset_a_modifier_field(tmp_path):
+    (tmp_path / "m.modifiers.yaml").write_text("modifiers:\n  wide: {axis: framing, distance_scale: 1.5, zoom: 1x}\n")
+    (tmp_path / "a.yaml").write_text("kind: object\nsubject: {point: pointing_focus, size: 0.12 m}\n"
+                                     "modifiers: {wide: {distance_scale: 1}}\n")
+    (tmp_path / "b.yaml").write_text("kind: object\nsubject: {point: pointing_focus, size: 0.12 m}\n"
+                                     "modifiers: {wide: {weights: {smooth: 5}}}\n")
+    lib = ShotLibrary.load(DEFAULT_DIR, tmp_path)
+    a = req(lib, "a", mods=Modifiers(framing="wide"))
+    b = req(lib, "b", mods=Modifiers(framing="wide"))
+    assert a.desired_distance() == pytest.approx(0.12 / TAN30)
+    assert b.desired_distance() == pytest.approx(1.5 * 0.12 / TAN30) and b.weights.smooth == 5.0

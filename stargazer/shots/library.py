@@ -27,6 +27,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Iterable, Iterator
 
+import numpy as np
+
 import stargazer
 
 from ..errors import Location, Problems, UserError, did_you_mean
@@ -201,6 +203,11 @@ class ShotLibrary:
             pitch=None, look_dir=None, image_target=(0.5, 0.5), weights=w,
             movement="track", orbit=None,
         )
+
+    @staticmethod
+    def hold_request(request: CameraRequest) -> CameraRequest:
+        """``request`` frozen in place: no predicted subject motion (for holding on a lost subject)."""
+        return replace(request, subject_velocity=np.zeros(3))
 
     def __repr__(self) -> str:
         return f"ShotLibrary(shots={self.names}, modifiers={self.modifier_names})"

@@ -104,7 +104,7 @@ class Modifier:
     pitch: Any = None  # None = unchanged, FREE = no target, float = radians
     weights: Mapping[str, float] = field(default_factory=dict)
     weight_scale: Mapping[str, float] = field(default_factory=dict)
-    distance_scale: float = 1.0
+    distance_scale: float | None = 1.0  # None (in a shot's override only) = unchanged
     location: Location | None = None
 
     def merged(self, override: "Modifier") -> "Modifier":
@@ -116,7 +116,7 @@ class Modifier:
             pitch=override.pitch if override.pitch is not None else self.pitch,
             weights={**self.weights, **override.weights},
             weight_scale={**self.weight_scale, **override.weight_scale},
-            distance_scale=override.distance_scale if override.distance_scale != 1.0 else self.distance_scale,
+            distance_scale=override.distance_scale if override.distance_scale is not None else self.distance_scale,
         )
 
 
@@ -177,22 +177,28 @@ class SubjectSpec:
         return "fixed"
 
     def locate(self, cues: Cues, props: Mapping[str, Any] | None) -> np.ndarray | None:
-        p = None
+        """The subject's position this tick (offset applied), or None."""
+        return self.locate_with_source(cues, props)[0]
+
+    def locate_with_source(self, cues: Cues, props: Mapping[str, Any] | None) -> tuple[np.ndarray | None, str]:
+        """``(position or None, what it came from)``; the source names the fallback used."""
+        p, source = None, self.key
         if self.point is not None:
             for name in (self.point, *self.fallback):
                 p = cues.point(name)
                 if p is not None:
+                    source = f"point:{name}"
                     break
         elif self.prop is not None:
             p = (default_props() if props is None else props).get(self.prop)
         elif self.fixed is not None:
             p = self.fixed
         if p is None:
-            return None
+            return None, source
         p = np.asarray(p, float).reshape(3)
         if not np.all(np.isfinite(p)):
-            return None
-        return p + np.asarray(self.offset, float)
+            return None, source
+        return p + np.asarray(self.offset, float), source
 
 
 @dataclass(frozen=True)
@@ -306,10 +312,11 @@ class Shot:
         """The camera problem for this tick, or None when the subject is not available."""
         modifiers = modifiers or Modifiers()
         ctx = ctx or ShotContext(t=cues.t)
-        subject = self.subject.locate(cues, ctx.props)
+        subject, source = self.subject.locate_with_source(cues, ctx.props)
         if subject is None:
             return None
-        velocity = estimate_velocity(ctx.memory, f"shot:{self.name}:{self.subject.key}:velocity", ctx.t, subject)
+        # one history per source: switching to a fallback point must not look like motion
+        velocity = estimate_velocity(ctx.memory, f"shot:{self.name}:{source}:velocity", ctx.t, subject)
         size = self.subject.size.resolve(cues)
 
         weights = {n: float(getattr(Weights(), n)) for n in WEIGHT_NAMES}
@@ -329,7 +336,7 @@ class Shot:
             weights.update(mod.weights)
             for k, s in mod.weight_scale.items():
                 weights[k] *= s
-            dscale *= mod.distance_scale
+            dscale *= mod.distance_scale if mod.distance_scale is not None else 1.0
 
         if self.distance is not None:
             distance = self.distance * dscale

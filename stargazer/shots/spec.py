@@ -493,7 +493,8 @@ def _modifier_body(r: Reader, value: Any, loc: Location, field: str, name: str, 
         pitch=pitch,
         weights=r.get(doc, "weights", r.weights, f"{field}.weights", {}),
         weight_scale=r.get(doc, "weight_scale", r.weights, f"{field}.weight_scale", {}),
-        distance_scale=r.get(doc, "distance_scale", r.positive_number, f"{field}.distance_scale", 1.0),
+        distance_scale=r.get(doc, "distance_scale", r.positive_number, f"{field}.distance_scale",
+                             1.0 if library else None),
         location=doc.location,
     )
 
