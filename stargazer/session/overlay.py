@@ -7,7 +7,7 @@
 * two **pointing indicators**, bottom left: ``L`` and ``R`` dots for the instructor's left and
   right hands, green while that hand is pointing, red otherwise (the paper's red/green dots);
 * **framing** (``NORMAL``/``TIGHT``), **angle** (``STANDARD``/``HIGH``) and **movement**
-  (``STATIC``/``ORBIT``/``TRUCK``) badges, top right.
+  (``TRACK``/``STATIC``/``ORBIT``/``TRUCK``; orbit and truck highlighted) badges, top right.
 
 ::
 
@@ -171,7 +171,7 @@ def draw_overlay(frame: np.ndarray, info: Mapping, bgr: bool = False) -> np.ndar
     movement = movement_of(info)
     badges = [("FRAMING", framing.upper(), framing != "normal"),
               ("ANGLE", angle.upper(), angle != "standard"),
-              ("MOVE", movement.upper(), movement != "static")]
+              ("MOVE", movement.upper(), movement in MOVING_KINDS)]
     bw = int(150 * k)
     bh = int(22 * k)
     for i, (name, value, highlight) in enumerate(badges):

@@ -28,7 +28,7 @@ KIND_COLORS = {
 }
 ANGLE_COLORS = {"standard": "#D9D9D9", "high": "#2A9D8F"}
 FRAMING_COLORS = {"normal": "#D9D9D9", "tight": "#E9C46A"}
-MOVEMENT_COLORS = {"static": "#EEEEEE", "orbit": "#8172B3", "truck": "#C44E52"}
+MOVEMENT_COLORS = {"track": "#E4E4E4", "static": "#F2F2F2", "orbit": "#8172B3", "truck": "#C44E52"}
 CUE_STYLE = {  # marker, colour
     "raise_hand": ("^", "#4C72B0"),
     "point_left": ("<", "#55A868"),

@@ -18,7 +18,6 @@ last complete record.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -51,26 +50,11 @@ def read_log(src: Any, topics: Iterable[str] | None = None) -> Records:
     wanted = set(topics) if topics is not None else None
     out: Records = {}
     if isinstance(src, (str, Path)):
-        from mcap.reader import NonSeekingReader
+        from .log import read_topics  # SESSION-CORE's reader: tolerates a truncated (killed) log
 
         path = _mcap_path(Path(src))
-        with open(path, "rb") as f:
-            reader = NonSeekingReader(f)
-            it = reader.iter_messages(topics=list(wanted) if wanted is not None else None)
-            while True:
-                try:
-                    _schema, channel, message = next(it)
-                except StopIteration:
-                    break
-                except Exception:  # truncated tail (killed session): keep what was complete
-                    break
-                try:
-                    msg = json.loads(message.data)
-                except (ValueError, UnicodeDecodeError):
-                    continue
-                if isinstance(msg, dict):
-                    msg.setdefault("t", message.log_time * 1e-9)
-                    out.setdefault(channel.topic, []).append(msg)
+        out = {tp: [m for m in msgs if isinstance(m, dict)] for tp, msgs in
+               read_topics(path, list(wanted) if wanted is not None else None).items()}
     elif isinstance(src, Mapping):
         for topic, msgs in src.items():
             if wanted is None or topic in wanted:

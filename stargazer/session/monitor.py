@@ -1,0 +1,383 @@
+"""The web camera monitor: the paper's camera monitor (sec. 4.3, 5.1.1) and a live view of the tree.
+
+A small Starlette app served by uvicorn in a background thread, on 127.0.0.1.  The session
+publishes what happens; browsers get it through server-sent events and send controls back::
+
+    mon = MonitorServer(port=0).start()       # port 0: any free port
+    print(mon.url)                            # http://127.0.0.1:PORT/
+    mon.publish("tree", director.tree_structure())        # {name, type, children[, path]}
+    mon.publish("tick", snapshot.to_dict())               # {t, statuses: {path: status}, blackboard_changes}
+    mon.publish("shot", {"t": 3.0, "shot": "point", "kind": "object", "modifiers": {...}, "movement": "track"})
+    mon.publish("cues", cues.to_dict())
+    mon.publish("frame", jpeg_bytes)                      # or an HxWx3 RGB array
+    mon.publish("event", {"t": 3.1, "kind": "reload", "message": "tree reloaded"})
+    for c in mon.controls():                              # drained each director tick
+        c.kind   # "pause" | "resume" | "step" | "inject" | "reload"
+    mon.stop()
+
+The page (``monitor_static/``, plain JavaScript, no build step) shows the camera preview with
+the shot icon and the left/right pointing indicators, framing, angle and movement, the tree
+with live node statuses, the blackboard and a strip of recent cues, and has buttons for pause,
+step one tick, inject a cue (name + duration) and reload the tree.
+
+HTTP interface: ``GET /`` the page, ``GET /state`` everything as JSON, ``GET /events`` the SSE
+stream (``event: <kind>``, JSON ``data``), ``GET /frame.jpg`` the latest frame (204 before the
+first), ``POST /control`` a JSON control (400 with a message if malformed).
+
+Node statuses are keyed by node path: the names from the root joined with ``/`` (or a node's
+own ``path`` field when the tree structure carries one).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import math
+import socket
+import threading
+import time
+from collections import deque
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+STATIC = Path(__file__).with_name("monitor_static")
+
+#: control kinds the page can send
+CONTROL_KINDS = ("pause", "resume", "step", "inject", "reload")
+
+#: kinds ``publish`` accepts
+PUBLISH_KINDS = ("tick", "shot", "cues", "tree", "frame", "event")
+
+#: flags shown on the recent-cues strip (rising edges)
+CUE_FLAGS = ("raise_hand", "point_left", "point_right", "two_hand_point", "sweep", "hand_hidden",
+             "speech_tight", "speech_high", "speech_normal", "facing_camera", "subject_lost")
+
+MAX_INJECT_S = 60.0
+
+
+@dataclass(frozen=True)
+class Control:
+    """A request from the page, for the session to act on at its next director tick.
+
+    ``kind``: ``pause``, ``resume``, ``step`` (``n`` ticks, then stay paused), ``inject``
+    (hold cue flag ``cue`` true for ``duration`` s) or ``reload`` (re-read the tree file).
+    """
+
+    kind: str
+    cue: str | None = None
+    duration: float | None = None
+    n: int = 1
+    received: float = 0.0  # wall-clock time.time()
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def parse_control(body: Any) -> Control:
+    """Validate a control request (a JSON object); raises ``ValueError`` with a clear message."""
+    from stargazer.cues.cueset import FLAGS
+    from stargazer.errors import did_you_mean
+
+    if not isinstance(body, dict):
+        raise ValueError("a control is a JSON object like {\"kind\": \"step\"}")
+    kind = body.get("kind")
+    if kind not in CONTROL_KINDS:
+        raise ValueError(f"unknown control kind {kind!r}; one of {', '.join(CONTROL_KINDS)}"
+                         + did_you_mean(str(kind), CONTROL_KINDS))
+    if kind == "inject":
+        cue = body.get("cue")
+        if not isinstance(cue, str) or cue not in FLAGS:
+            raise ValueError(f"unknown cue {cue!r}" + did_you_mean(str(cue), FLAGS))
+        try:
+            duration = float(body.get("duration", 1.0))
+        except (TypeError, ValueError):
+            raise ValueError(f"duration must be a number of seconds, got {body.get('duration')!r}") from None
+        if not (math.isfinite(duration) and 0 < duration <= MAX_INJECT_S):
+            raise ValueError(f"duration must be in (0, {MAX_INJECT_S:g}] s, got {duration:g}")
+        return Control("inject", cue=cue, duration=duration, received=time.time())
+    if kind == "step":
+        try:
+            n = int(body.get("n", 1))
+        except (TypeError, ValueError):
+            raise ValueError(f"n must be a whole number of ticks, got {body.get('n')!r}") from None
+        if not 1 <= n <= 1000:
+            raise ValueError(f"n must be in 1..1000, got {n}")
+        return Control("step", n=n, received=time.time())
+    return Control(kind, received=time.time())
+
+
+def _jsonable(v: Any) -> Any:
+    try:
+        from stargazer.session.log import plain
+
+        return plain(v)
+    except ImportError:  # pragma: no cover
+        return json.loads(json.dumps(v, default=str))
+
+
+class MonitorServer:
+    """Serve the camera monitor on ``http://host:port/`` (``port=0`` picks a free port)."""
+
+    def __init__(self, port: int | None = 0, host: str = "127.0.0.1", cue_history: int = 200):
+        self.host = host
+        self.port = int(port or 0)
+        self._lock = threading.Lock()
+        self._controls: deque[Control] = deque()
+        self._subscribers: set[asyncio.Queue] = set()
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._server = None
+        self._thread: threading.Thread | None = None
+        self._stopping = threading.Event()
+        self._seq = 0
+        # the state a page needs when it (re)connects
+        self._tree: dict | None = None
+        self._statuses: dict[str, str] = {}
+        self._blackboard: dict[str, Any] = {}
+        self._tick_t: float | None = None
+        self._shot: dict | None = None
+        self._flags: dict[str, bool] = {}
+        self._cue_log: deque[dict] = deque(maxlen=cue_history)
+        self._events: deque[dict] = deque(maxlen=50)
+        self._frame: bytes | None = None
+        self._frame_index = 0
+        self._paused = False
+        self.counts = {k: 0 for k in PUBLISH_KINDS}
+
+    # ------------------------------------------------------------------ lifecycle
+    @property
+    def url(self) -> str:
+        return f"http://{self.host}:{self.port}/"
+
+    def start(self) -> "MonitorServer":
+        import uvicorn
+
+        if self._thread is not None:
+            return self
+        sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            sock.bind((self.host, self.port))
+        except OSError as err:
+            sock.close()
+            raise OSError(f"camera monitor: cannot listen on {self.host}:{self.port}: {err.strerror}") from None
+        self.port = sock.getsockname()[1]
+        config = uvicorn.Config(self._app(), log_level="warning", access_log=False, lifespan="off",
+                                timeout_graceful_shutdown=1)
+        self._server = uvicorn.Server(config)
+        ready = threading.Event()
+
+        def serve():
+            loop = asyncio.new_event_loop()
+            asyncio.set_event_loop(loop)
+            self._loop = loop
+            ready.set()
+            try:
+                loop.run_until_complete(self._server.serve(sockets=[sock]))
+            finally:
+                pending = asyncio.all_tasks(loop)  # e.g. sse-starlette's shutdown watchers
+                for task in pending:
+                    task.cancel()
+                loop.run_until_complete(asyncio.gather(*pending, return_exceptions=True))
+                loop.close()
+                sock.close()
+
+        self._thread = threading.Thread(target=serve, name="stargazer-monitor", daemon=True)
+        self._thread.start()
+        ready.wait(5)
+        deadline = time.monotonic() + 10
+        while not self._server.started and self._thread.is_alive() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        if not self._server.started:
+            raise RuntimeError("camera monitor: the web server did not start")
+        return self
+
+    def stop(self) -> None:
+        if self._thread is None:
+            return
+        self._stopping.set()
+        self._broadcast("bye", {})
+        self._server.should_exit = True
+        self._thread.join(5)
+        self._thread = None
+
+    def __enter__(self) -> "MonitorServer":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    # ------------------------------------------------------------------ session side
+    def publish(self, kind: str, data: Any) -> None:
+        """Show ``data`` of ``kind`` (see :data:`PUBLISH_KINDS`) on every connected page."""
+        if kind not in PUBLISH_KINDS:
+            raise ValueError(f"unknown monitor kind {kind!r}; one of {', '.join(PUBLISH_KINDS)}")
+        with self._lock:
+            self.counts[kind] += 1
+        if kind == "frame":
+            self._publish_frame(data)
+            return
+        data = _jsonable(data if isinstance(data, dict) else {"value": data})
+        with self._lock:
+            if kind == "tree":
+                self._tree = data
+                self._statuses = {}
+                msg = data
+            elif kind == "tick":
+                self._tick_t = data.get("t")
+                self._statuses.update(data.get("statuses") or {})
+                changes = data.get("blackboard_changes") or {}
+                self._blackboard.update(changes)
+                msg = {"t": self._tick_t, "statuses": dict(self._statuses), "blackboard_changes": changes}
+            elif kind == "shot":
+                self._shot = data
+                msg = data
+            elif kind == "cues":
+                flags = {k: bool(v) for k, v in (data.get("flags") or {}).items()}
+                t = data.get("t")
+                new = [k for k in CUE_FLAGS if flags.get(k) and not self._flags.get(k)]
+                self._flags = flags
+                for name in new:
+                    self._cue_log.append({"t": t, "cue": name})
+                msg = {"t": t, "flags": {k: v for k, v in flags.items() if v}, "new": new}
+            else:  # event
+                self._events.append(data)
+                msg = data
+        self._broadcast(kind, msg)
+
+    def _publish_frame(self, data: Any) -> None:
+        if not isinstance(data, (bytes, bytearray, memoryview)):
+            import cv2
+            import numpy as np
+
+            img = np.asarray(data)
+            if img.ndim != 3 or img.shape[2] != 3:
+                raise ValueError(f"monitor frame: expected JPEG bytes or an HxWx3 RGB array, got shape {img.shape}")
+            ok, jpg = cv2.imencode(".jpg", cv2.cvtColor(img.astype(np.uint8), cv2.COLOR_RGB2BGR),
+                                   [cv2.IMWRITE_JPEG_QUALITY, 75])
+            if not ok:
+                raise ValueError("monitor frame: JPEG encoding failed")
+            data = jpg.tobytes()
+        with self._lock:
+            self._frame = bytes(data)
+            self._frame_index += 1
+            idx = self._frame_index
+        self._broadcast("frame", {"index": idx})
+
+    def controls(self) -> list[Control]:
+        """The controls sent since the last call, oldest first."""
+        with self._lock:
+            out = list(self._controls)
+            self._controls.clear()
+        return out
+
+    def state(self) -> dict:
+        """Everything the page shows, as one JSON-ready dict."""
+        from stargazer.cues.cueset import FLAGS
+
+        with self._lock:
+            return {
+                "tree": self._tree, "statuses": dict(self._statuses), "blackboard": dict(self._blackboard),
+                "tick_t": self._tick_t, "shot": self._shot, "flags": {k: v for k, v in self._flags.items() if v},
+                "cue_log": list(self._cue_log), "events": list(self._events), "frame_index": self._frame_index,
+                "paused": self._paused, "cue_names": list(FLAGS), "seq": self._seq,
+            }
+
+    # ------------------------------------------------------------------ web side
+    def _broadcast(self, kind: str, msg: dict) -> None:
+        loop = self._loop
+        with self._lock:
+            self._seq += 1
+            item = (kind, msg)
+            subs = list(self._subscribers)
+        if loop is None or not subs or loop.is_closed():
+            return
+
+        def put():
+            for q in subs:
+                if q.full():  # a slow page: drop its oldest message (state is re-sent on reconnect)
+                    try:
+                        q.get_nowait()
+                    except asyncio.QueueEmpty:
+                        pass
+                q.put_nowait(item)
+
+        try:
+            loop.call_soon_threadsafe(put)
+        except RuntimeError:  # loop closed during shutdown
+            pass
+
+    def _queue_control(self, c: Control) -> None:
+        with self._lock:
+            self._controls.append(c)
+            if c.kind == "pause" or c.kind == "step":
+                self._paused = True
+            elif c.kind == "resume":
+                self._paused = False
+            paused = self._paused
+        self._broadcast("control", {**c.to_dict(), "paused": paused})
+
+    def _app(self):
+        from sse_starlette.sse import EventSourceResponse
+        from starlette.applications import Starlette
+        from starlette.requests import Request
+        from starlette.responses import FileResponse, JSONResponse, Response
+        from starlette.routing import Mount, Route
+        from starlette.staticfiles import StaticFiles
+
+        async def index(request: Request):
+            return FileResponse(STATIC / "index.html", headers={"Cache-Control": "no-store"})
+
+        async def state(request: Request):
+            return JSONResponse(self.state(), headers={"Cache-Control": "no-store"})
+
+        async def frame(request: Request):
+            with self._lock:
+                data = self._frame
+            if data is None:
+                return Response(status_code=204)
+            return Response(data, media_type="image/jpeg", headers={"Cache-Control": "no-store"})
+
+        async def control(request: Request):
+            try:
+                body = json.loads(await request.body() or b"null")
+                c = parse_control(body)
+            except ValueError as err:
+                msg = str(err) if not isinstance(err, json.JSONDecodeError) else f"malformed JSON: {err}"
+                return JSONResponse({"ok": False, "error": msg}, status_code=400)
+            self._queue_control(c)
+            return JSONResponse({"ok": True, "control": c.to_dict()})
+
+        async def events(request: Request):
+            q: asyncio.Queue = asyncio.Queue(maxsize=500)
+            with self._lock:
+                self._subscribers.add(q)
+
+            async def gen():
+                try:
+                    yield {"event": "hello", "data": json.dumps({"state": self.state()})}
+                    while not self._stopping.is_set():
+                        try:
+                            kind, msg = await asyncio.wait_for(q.get(), timeout=0.5)
+                        except asyncio.TimeoutError:
+                            if await request.is_disconnected():
+                                break
+                            continue
+                        if kind == "bye":
+                            break
+                        yield {"event": kind, "data": json.dumps(msg, allow_nan=False, default=str)}
+                finally:
+                    with self._lock:
+                        self._subscribers.discard(q)
+
+            return EventSourceResponse(gen(), ping=10, headers={"Cache-Control": "no-store"})
+
+        routes = [
+            Route("/", index),
+            Route("/state", state),
+            Route("/frame.jpg", frame),
+            Route("/control", control, methods=["POST"]),
+            Route("/events", events),
+            Mount("/static", app=StaticFiles(directory=str(STATIC)), name="static"),
+        ]
+        return Starlette(routes=routes)

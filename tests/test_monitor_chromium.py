@@ -1,0 +1,247 @@
+"""The camera monitor in real headless Chromium (Debian's, through Playwright).
+
+A small session loop drives the page: a real py_trees tree ticked at 20 Hz whose condition
+reads a cue flag, frames rendered with the overlay, and the monitor's controls applied the
+way the session applies them (pause, step n ticks, inject a cue for a duration, reload).
+"""
+
+from __future__ import annotations
+
+import operator
+import tempfile
+import threading
+import time
+import uuid
+
+import numpy as np
+import pytest
+
+from conftest import require_system
+from stargazer.session.monitor import MonitorServer
+
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+class MiniSession(threading.Thread):
+    """Ticks ``Stargazer = Selector[Object = Sequence[Point?, point], follow_hands]``."""
+
+    def __init__(self, mon: MonitorServer, rate: float = 20.0):
+        super().__init__(daemon=True)
+        import py_trees
+
+        self.mon, self.dt = mon, 1.0 / rate
+        self.key = "point_" + uuid.uuid4().hex[:8]
+        self.bb = py_trees.blackboard.Client(name="mini-session")
+        self.bb.register_key(self.key, access=py_trees.common.Access.WRITE)
+        self.bb.set(self.key, False)
+        cond = py_trees.behaviours.CheckBlackboardVariableValue(
+            "Point?", check=py_trees.common.ComparisonExpression(self.key, True, operator.eq))
+        obj = py_trees.composites.Sequence("Object", memory=False, children=[cond, py_trees.behaviours.Running("point")])
+        self.root = py_trees.composites.Selector("Stargazer", memory=False,
+                                                 children=[obj, py_trees.behaviours.Running("follow_hands")])
+        self.t, self.ticks, self.paused, self.steps = 0.0, 0, False, 0
+        self.injected: dict[str, float] = {}
+        self.reloads = 0
+        self.stop_flag = threading.Event()
+
+    def structure(self, node=None):
+        node = node or self.root
+        return {"name": node.name, "type": type(node).__name__, "children": [self.structure(c) for c in node.children]}
+
+    def statuses(self):
+        out = {}
+
+        def walk(node, prefix):
+            path = f"{prefix}/{node.name}" if prefix else node.name
+            out[path] = node.status.value
+            for c in node.children:
+                walk(c, path)
+
+        walk(self.root, "")
+        return out
+
+    def apply_controls(self):
+        for c in self.mon.controls():
+            if c.kind == "pause":
+                self.paused = True
+            elif c.kind == "resume":
+                self.paused = False
+            elif c.kind == "step":
+                self.paused, self.steps = True, self.steps + c.n
+            elif c.kind == "inject":
+                self.injected[c.cue] = self.t + c.duration
+            elif c.kind == "reload":
+                self.reloads += 1
+                self.mon.publish("tree", self.structure())
+                self.mon.publish("event", {"t": self.t, "kind": "reload", "message": "tree reloaded (monitor)"})
+
+    def run(self):
+        self.mon.publish("tree", self.structure())
+        shot = None
+        while not self.stop_flag.is_set():
+            self.apply_controls()
+            if self.paused and not self.steps:
+                time.sleep(0.02)
+                continue
+            if self.steps:
+                self.steps -= 1
+            flags = {k: self.t < until for k, until in self.injected.items()}
+            self.bb.set(self.key, bool(flags.get("point_right")))
+            self.root.tick_once()
+            self.ticks += 1
+            st = self.statuses()
+            self.mon.publish("tick", {"t": round(self.t, 3), "statuses": st,
+                                      "blackboard_changes": {"pointing": bool(flags.get("point_right")), "ticks": self.ticks}})
+            self.mon.publish("cues", {"t": self.t, "flags": flags})
+            now = "point" if st["Stargazer/Object/point"] == "RUNNING" else "follow_hands"
+            if now != shot:
+                shot = now
+                self.mon.publish("shot", {"t": self.t, "shot": now, "kind": "object" if now == "point" else "action",
+                                          "modifiers": {"framing": "normal", "angle": "standard"}, "movement": "track"})
+            if self.ticks % 2 == 0:
+                img = np.zeros((90, 160, 3), np.uint8)
+                img[:, : (self.ticks * 4) % 160] = (60, 120, 200)
+                self.mon.publish("frame", img)
+            self.t += self.dt
+            time.sleep(self.dt)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    chromium = require_system("chromium", "chromium")
+    from playwright.sync_api import sync_playwright
+
+    with tempfile.TemporaryDirectory(prefix="sg-chromium-") as profile, sync_playwright() as pw:
+        ctx = pw.chromium.launch_persistent_context(profile, executable_path=chromium, args=ARGS, headless=True,
+                                                    viewport={"width": 1280, "height": 900})
+        yield ctx
+        ctx.close()
+
+
+@pytest.fixture
+def live(browser):
+    mon = MonitorServer(port=0).start()
+    sess = MiniSession(mon)
+    page = browser.new_page()
+    errors = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    sess.start()
+    page.goto(mon.url)
+    yield mon, sess, page
+    sess.stop_flag.set()
+    sess.join(2)
+    page.close()
+    mon.stop()
+    assert errors == [], errors
+
+
+BB_TICKS = "+(document.querySelector('#blackboard tr[data-key=\"ticks\"] td:last-child') || {}).textContent"
+
+
+def status(page, path):
+    return page.get_attribute(f'#tree g.node[data-path="{path}"]', "data-status")
+
+
+def test_page_loads_and_statuses_update_live(live):
+    mon, sess, page = live
+    assert page.title() == "Stargazer camera monitor"
+    page.wait_for_selector('#tree g.node[data-path="Stargazer/Object/Point?"]')
+    assert page.locator("#tree g.node").count() == 5
+    page.wait_for_function("document.getElementById('conn').textContent === 'live'")
+    page.wait_for_function("""() => {
+        const n = document.querySelector('#tree g.node[data-path="Stargazer/follow_hands"]');
+        return n && n.dataset.status === 'RUNNING'; }""")
+    assert status(page, "Stargazer/Object/Point?") == "FAILURE"
+    assert status(page, "Stargazer") == "RUNNING"
+    # the tick counter and clock keep moving while the session runs
+    n0 = int(page.get_attribute("body", "data-ticks"))
+    page.wait_for_function(f"+document.body.dataset.ticks >= {n0 + 5}")
+    assert page.text_content("#clock").startswith("t = ")
+    # camera preview, shot widget, pointing dots, blackboard
+    page.wait_for_function("document.getElementById('frame').naturalWidth === 160")
+    assert page.get_attribute("#shot-icon", "data-kind") == "action"
+    assert page.text_content("#shot-name") == "follow_hands"
+    assert "off" in page.get_attribute("#point-right", "class")
+    assert page.text_content("#framing") == "NORMAL" and page.text_content("#movement") == "TRACK"
+    page.wait_for_selector('#blackboard tr[data-key="ticks"]')
+
+
+def test_inject_cue_changes_the_tree_and_widgets(live):
+    mon, sess, page = live
+    page.wait_for_selector('#tree g.node[data-path="Stargazer/Object/point"]')
+    page.select_option("#inject-cue", "point_right")
+    page.fill("#inject-duration", "1.5")
+    page.click("#btn-inject")
+    page.wait_for_function("document.getElementById('control-status').textContent.includes('point_right for 1.5 s')")
+    page.wait_for_function("""() => document.querySelector('#tree g.node[data-path="Stargazer/Object/point"]')
+                                      .dataset.status === 'RUNNING'""", timeout=5000)
+    assert sess.injected.get("point_right") is not None
+    page.wait_for_function("document.getElementById('point-right').classList.contains('on')")
+    page.wait_for_function("document.getElementById('shot-icon').dataset.kind === 'object'")
+    page.wait_for_function("document.getElementById('cue-strip').dataset.cues.includes('point_right')")
+    # after 1.5 s of session time the cue ends and the default shot comes back
+    page.wait_for_function("""() => document.querySelector('#tree g.node[data-path="Stargazer/follow_hands"]')
+                                      .dataset.status === 'RUNNING'""", timeout=5000)
+    # a bad duration is refused with a message and nothing is queued
+    page.fill("#inject-duration", "0")
+    before = dict(sess.injected)
+    page.click("#btn-inject")
+    page.wait_for_function("document.getElementById('control-status').classList.contains('error')")
+    assert "duration must be in" in page.text_content("#control-status")
+    time.sleep(0.2)
+    assert sess.injected == before
+
+
+def test_pause_and_step_one_tick(live):
+    mon, sess, page = live
+    page.wait_for_function("+document.body.dataset.ticks > 3")
+    page.click("#btn-pause")
+    page.wait_for_function("document.getElementById('btn-pause').textContent === 'Resume'")
+    assert page.is_visible("#paused")
+    deadline = time.time() + 3
+    while not sess.paused and time.time() < deadline:
+        time.sleep(0.02)
+    assert sess.paused
+    time.sleep(0.2)
+    ticks = sess.ticks
+    page.wait_for_function(f"{BB_TICKS} === {ticks}")  # the page shows the session's own tick count
+    time.sleep(0.3)
+    assert sess.ticks == ticks  # paused: no ticks
+    page.click("#btn-step")
+    page.wait_for_function(f"{BB_TICKS} === {ticks + 1}")
+    time.sleep(0.3)
+    assert sess.ticks == ticks + 1  # exactly one tick, then paused again
+    page.keyboard.press("s")  # the keyboard shortcut steps too
+    page.wait_for_function(f"{BB_TICKS} === {ticks + 2}")
+    page.click("#btn-pause")  # now "Resume"
+    page.wait_for_function(f"{BB_TICKS} > {ticks + 5}")
+    assert not sess.paused
+
+
+def test_buttons_send_the_right_controls(browser):
+    """Without a session draining them, the page's buttons queue exactly these Control objects."""
+    mon = MonitorServer(port=0).start()
+    page = browser.new_page()
+    try:
+        page.goto(mon.url)
+        page.wait_for_function("document.getElementById('conn').textContent === 'live'")
+        page.click("#btn-step")
+        page.wait_for_function("document.getElementById('control-status').textContent.includes('step')")
+        page.select_option("#inject-cue", "raise_hand")
+        page.fill("#inject-duration", "2.5")
+        page.click("#btn-inject")
+        page.wait_for_function("document.getElementById('control-status').textContent.includes('raise_hand')")
+        page.click("#btn-reload")
+        page.wait_for_function("document.getElementById('control-status').textContent.includes('reload')")
+        page.click("#btn-pause")  # step already paused the page, so this button now says Resume
+        page.wait_for_function("document.getElementById('control-status').textContent.includes('resume')")
+        got = [(c.kind, c.cue, c.duration, c.n) for c in mon.controls()]
+        assert got == [("step", None, None, 1), ("inject", "raise_hand", 2.5, 1), ("reload", None, None, 1),
+                       ("resume", None, None, 1)]
+        # the reload's result shows up in the event list
+        mon.publish("event", {"t": 2.0, "kind": "reload", "message": "tree reloaded (monitor)"})
+        page.wait_for_function("document.getElementById('events').textContent.includes('tree reloaded')")
+    finally:
+        page.close()
+        mon.stop()

@@ -1,0 +1,92 @@
+"""The camera monitor's HTTP side (no browser): state, frames, control validation, SSE stream."""
+
+from __future__ import annotations
+
+import json
+
+import httpx
+import numpy as np
+import pytest
+
+from stargazer.session.monitor import Control, MonitorServer, parse_control
+
+
+@pytest.fixture
+def mon():
+    m = MonitorServer(port=0).start()
+    yield m
+    m.stop()
+
+
+def test_url_state_and_frames(mon):
+    assert mon.url.startswith("http://127.0.0.1:") and mon.port > 0
+    r = httpx.get(mon.url)
+    assert r.status_code == 200 and "Stargazer" in r.text and "/static/monitor.js" in r.text
+    for asset in ("monitor.js", "monitor.css"):
+        assert httpx.get(mon.url + "static/" + asset).status_code == 200
+    assert httpx.get(mon.url + "frame.jpg").status_code == 204  # no frame yet
+    mon.publish("frame", np.full((36, 64, 3), 200, np.uint8))
+    r = httpx.get(mon.url + "frame.jpg")
+    assert r.status_code == 200 and r.headers["content-type"] == "image/jpeg" and r.content[:2] == b"\xff\xd8"
+    mon.publish("tree", {"name": "root", "type": "Selector", "children": [{"name": "a", "type": "Shot"}]})
+    mon.publish("tick", {"t": 1.0, "statuses": {"root": "RUNNING", "root/a": "RUNNING"},
+                         "blackboard_changes": {"shot": "a", "spread": np.float64(0.2)}})
+    mon.publish("tick", {"t": 1.1, "statuses": {"root/a": "SUCCESS"}, "blackboard_changes": {"spread": float("nan")}})
+    mon.publish("cues", {"t": 1.1, "flags": {"point_left": True, "speaking": False}})
+    s = httpx.get(mon.url + "state").json()
+    assert s["tree"]["children"][0]["name"] == "a"
+    assert s["statuses"] == {"root": "RUNNING", "root/a": "SUCCESS"}
+    assert s["blackboard"] == {"shot": "a", "spread": None}  # NaN becomes null, not invalid JSON
+    assert s["flags"] == {"point_left": True} and s["cue_log"] == [{"t": 1.1, "cue": "point_left"}]
+    assert s["frame_index"] == 1 and "raise_hand" in s["cue_names"]
+    with pytest.raises(ValueError, match="unknown monitor kind"):
+        mon.publish("tock", {})
+
+
+def test_controls_are_validated_and_queued(mon):
+    post = lambda body: httpx.post(mon.url + "control", content=body if isinstance(body, bytes) else json.dumps(body))  # noqa: E731
+    assert post({"kind": "step"}).json()["ok"]
+    r = post({"kind": "inject", "cue": "raise_hand", "duration": 2.5})
+    assert r.status_code == 200 and r.json()["control"]["cue"] == "raise_hand"
+    assert post({"kind": "reload"}).status_code == 200
+    bad = [
+        ({"kind": "stpe"}, "did you mean 'step'"),
+        ({"kind": "inject", "cue": "raise_hnd"}, "did you mean 'raise_hand'"),
+        ({"kind": "inject", "cue": "raise_hand", "duration": 0}, "duration must be in"),
+        ({"kind": "inject", "cue": "raise_hand", "duration": "long"}, "duration must be a number"),
+        ({"kind": "step", "n": 0}, "n must be in"),
+        (b"{not json", "malformed JSON"),
+        ([1, 2], "a control is a JSON object"),
+    ]
+    for body, msg in bad:
+        r = post(body)
+        assert r.status_code == 400 and msg in r.json()["error"], (body, r.text)
+    got = mon.controls()
+    assert [(c.kind, c.cue, c.duration, c.n) for c in got] == [("step", None, None, 1), ("inject", "raise_hand", 2.5, 1),
+                                                              ("reload", None, None, 1)]
+    assert mon.controls() == []  # drained
+    assert parse_control({"kind": "pause"}).kind == "pause"
+    assert isinstance(got[0], Control) and got[0].to_dict()["kind"] == "step"
+
+
+def test_sse_stream_sends_state_then_updates(mon):
+    mon.publish("shot", {"t": 0.0, "shot": "follow_hands", "kind": "action"})
+    with httpx.stream("GET", mon.url + "events", timeout=5) as r:
+        lines = r.iter_lines()
+        events = []
+        for line in lines:
+            if line.startswith("event:"):
+                events.append(line.split(":", 1)[1].strip())
+            if line.startswith("data:") and events[-1] == "hello":
+                hello = json.loads(line[5:])
+                assert hello["state"]["shot"]["shot"] == "follow_hands"
+                mon.publish("tick", {"t": 0.5, "statuses": {"root": "RUNNING"}})
+            if line.startswith("data:") and events[-1] == "tick":
+                assert json.loads(line[5:])["statuses"] == {"root": "RUNNING"}
+                break
+    assert events == ["hello", "tick"]
+
+
+def test_busy_port_is_a_clear_error(mon):
+    with pytest.raises(OSError, match="cannot listen"):
+        MonitorServer(port=mon.port).start()
