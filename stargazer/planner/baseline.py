@@ -20,7 +20,9 @@ parallel to the ground; looking straight down that is undefined, and the previou
 camera x axis is kept.  Orbits follow the prototype's scripted path (a straight line to
 the arc start over the first 20 %, then the arc at constant angular speed).  The Cartesian
 target becomes joints through damped-least-squares differential IK steps (like the
-prototype's servo), clamped to the joint position and velocity limits.
+prototype's servo), clamped to the joint position and velocity limits; it is handed on
+as a pose target (velocity 0: the prototype's PID servo drove the pose error, and with it
+the commanded velocity, to zero at each planned pose).
 """
 
 from __future__ import annotations
@@ -173,7 +175,9 @@ class BaselinePlanner:
         q_ik = self.ik_step(q, T_target)
         step = np.clip(q_ik - q, -lim.velocity * self.dt, lim.velocity * self.dt)
         q1 = np.clip(q + step, lim.lower, lim.upper)
-        dq1 = np.clip((q1 - q) / self.dt, -lim.velocity, lim.velocity)
+        # a pose target: the prototype's PID servo drove the pose error (and so the velocity)
+        # to zero at each planned pose
+        dq1 = np.zeros(7)
         solve_ms = (time.perf_counter() - t0) * 1000.0
         T1 = self.kin.camera_pose(q1)
         subj = np.asarray(req.orbit.center if req.movement == "orbit" and req.orbit is not None else req.subject, float)

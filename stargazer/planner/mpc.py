@@ -44,8 +44,15 @@ so the arm neither jumps nor leaves its limits.
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -159,6 +166,8 @@ class CameraPlanner:
 
         self.limits = camera_limits(kin.limits)
         self.fk = CameraFK(kin)
+        #: path of the compiled NLP library when ``config.jit`` found a compiler
+        self.compiled: str | None = None
         self._build()
         self._fail_next = 0
         #: why the last fallback happened (solver status), for logs and benchmarks
@@ -416,9 +425,13 @@ class CameraPlanner:
                 "ipopt.mu_init": 1e-4,
             }
             opts.update({f"ipopt.{k}": v for k, v in cfg.ipopt_options.items()})
+            solver = ca.nlpsol("camera", "ipopt", nlp, opts)
             if cfg.jit:
-                opts.update({"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}})
-            return ca.nlpsol("camera", "ipopt", nlp, opts)
+                lib = _compiled(solver)
+                if lib is not None:
+                    solver = ca.nlpsol("camera", "ipopt", lib, opts)
+                    self.compiled = lib
+            return solver
         if cfg.solver == "sqpmethod":
             opts = {
                 "qpsol": "qrqp",
@@ -519,3 +532,41 @@ class CameraPlanner:
 
 class _SolveFailed(Exception):
     pass
+
+
+def cache_dir() -> Path:
+    base = os.environ.get("STARGAZER_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "stargazer")
+    return Path(base)
+
+
+def _compiled(solver) -> str | None:
+    """Compile the NLP's functions to a shared library once (cached by content hash).
+
+    Returns the library path, or None (interpreted) when no C compiler works.
+    """
+    cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+    if cc is None:
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        cwd = os.getcwd()
+        try:
+            os.chdir(tmp)
+            solver.generate_dependencies("camera_nlp.c")
+        finally:
+            os.chdir(cwd)
+        src = Path(tmp, "camera_nlp.c").read_bytes()
+        digest = hashlib.sha256(src + ca.__version__.encode()).hexdigest()[:16]
+        out = cache_dir() / f"camera_nlp_{digest}.so"
+        if out.exists():
+            return str(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        print(f"stargazer: compiling the planner NLP once ({out}) ...", file=sys.stderr, flush=True)
+        part = out.with_suffix(f".{os.getpid()}.part")
+        res = subprocess.run([cc, "-O1", "-fPIC", "-shared", str(Path(tmp, "camera_nlp.c")), "-o", str(part), "-lm"],
+                             capture_output=True, text=True)
+        if res.returncode != 0:
+            print(f"stargazer: planner compile failed, using the interpreted NLP: {res.stderr[-300:]}", file=sys.stderr)
+            return None
+        os.replace(part, out)  # atomic: parallel builders never see a half-written library
+        return str(out)
