@@ -78,7 +78,8 @@ def _rising_edges(cues: list[dict]) -> dict[str, list[float]]:
 def _cue_fired(edges: dict[str, list[float]], cue: str | None, t: float) -> float | None:
     if not cue:
         return None
-    names = [cue] + [n for n in edges if cue.startswith(n) or n.startswith(cue)]
+    # the director names a cause like "raise_hand for 1s" or "point debounce 0.3s": its first word
+    names = [cue.split()[0]] if cue.split() else [cue]
     best = None
     for n in names:
         ts = edges.get(n)
@@ -195,7 +196,7 @@ def compute_metrics(
         "planner": {
             "solve_ms_p50": _pct(solve, 50),
             "solve_ms_p99": _pct(solve, 99),
-            "failures": sum(v for k, v in statuses.items() if k != "ok"),
+            "failures": sum(v for k, v in statuses.items() if k not in ("ok", "hold")),
             "statuses": statuses,
             "updates": len(planner),
         },

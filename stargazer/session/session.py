@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from .batch_limits import BatchLimitMonitor, gate_passes
 from .log import SessionLog
 from .metrics import compute_metrics
 from .progress import Progress
@@ -81,6 +82,8 @@ class SessionConfig:
     yes: bool = False
     #: log every 1 kHz command sample (batched per planner period)
     log_commands: bool = True
+    #: render video in a second process (default: yes for the PyBullet backend)
+    render_process: bool | None = None
     scenario_name: str | None = None
 
 
@@ -212,7 +215,10 @@ class Session:
             self._emit("/instructor", f.to_dict())
             if not self._source_cues:
                 try:
-                    self._cues = self.detector.update(f)
+                    if self._det_camera:
+                        self._cues = self.detector.update(f, camera_position=self._camera_pos)
+                    else:
+                        self._cues = self.detector.update(f)
                 except Exception as err:
                     self._fault(t, "detector", err)
                     continue
@@ -252,7 +258,8 @@ class Session:
 
         # hot reload at the tick boundary: an edit never stops the take
         poll = getattr(self.director, "poll_reload", None)
-        if poll is not None:
+        self._n_ticks += 1
+        if poll is not None and self._n_ticks % 8 == 0:
             try:
                 res = poll()
             except Exception as err:
@@ -286,7 +293,7 @@ class Session:
         mods = getattr(out, "modifiers", None)
         framing = getattr(mods, "framing", "normal")
         angle = getattr(mods, "angle", "standard")
-        movement = getattr(out.request, "movement", None) or (self._shot_rec or {}).get("movement", "track")
+        movement = getattr(out, "movement", None) or getattr(out.request, "movement", None) or "track"
         key = (out.shot, out.kind, framing, angle, movement)
         if key != self._shot_key:
             self._shot_key = key
@@ -341,6 +348,7 @@ class Session:
             self._fault(t, "backend.state", err)
             q_meas, dq_meas = cur.q, cur.dq
         T = self.kin.camera_pose(q_meas)
+        self._camera_pos = T[:3, 3].copy()
         err_actual = None
         if req is not None:
             from ..planner.framing import framing_error
@@ -358,12 +366,7 @@ class Session:
         }
         self._emit("/planner", rec, keep={k: rec[k] for k in ("t", "status", "solve_ms", "framing_error_actual", "shot")})
         self._emit("/robot/state", {"t": t, "q": np.round(q_meas, 6).tolist(), "dq": np.round(dq_meas, 6).tolist()})
-        if self._batch_q:
-            if self.cfg.log_commands:
-                self._emit("/robot/command", {"t": self._batch_t, "dt": DT,
-                                              "q": np.round(np.array(self._batch_q), 6).tolist(),
-                                              "dq": np.round(np.array(self._batch_dq), 6).tolist()})
-            self._batch_q, self._batch_dq = [], []
+        self._flush_batch()
         self._batch_t = t + DT
 
         stalled = self.watchdog.stalled(t)
@@ -371,11 +374,20 @@ class Session:
             self._stop(t, "watchdog", "no input from " + ", ".join(stalled))
         self._check_resume(t)
 
+    def _flush_batch(self) -> None:
+        if self._batch_q:
+            self.limit_monitor.observe_batch(self._batch_q)
+            if self.cfg.log_commands:
+                self._emit("/robot/command", {"t": self._batch_t, "dt": DT,
+                                              "q": np.round(np.array(self._batch_q), 6).tolist(),
+                                              "dq": np.round(np.array(self._batch_dq), 6).tolist()})
+            self._batch_q, self._batch_dq = [], []
+
     def _control_step(self, i: int, t: float) -> None:
         out = self.smoother.update()
         q, dq = out.q, out.dq
-        reason = self.gate.check(q, dq)
-        if reason:
+        if not gate_passes(self.gate, q, dq):
+            reason = self.gate.check(q, dq) or "command outside the limits"
             self._stop(t, "safety", reason)
             return  # never reaches the robot
         if i % 10 == 0:
@@ -385,9 +397,9 @@ class Session:
                 if viol:
                     self._stop(t, "keepout", viol)
             self._cam_prev = p
-        self.limit_monitor.observe(q)
         self._batch_q.append(q)
         self._batch_dq.append(dq)
+        self._last_sent = q
         try:
             self.backend.command(q, dq)
             if self._backend_ok_since is None:
@@ -404,19 +416,35 @@ class Session:
                     self._fault(t, "backend.recover", err2)
 
     def _frame(self, t: float, index: int) -> None:
+        if not (self.recorder or self.render_worker or self.monitor is not None):
+            return  # the avatar only matters for pictures
         truth = None
         try:
             truth = self.source.truth(t)
         except Exception as err:
             self._fault(t, "source", err)
-        if truth is not None:
-            self._emit("/instructor/truth", truth.to_dict())
-        if not (self.recorder or self.monitor is not None):
-            return
+        truth_d = None if truth is None else truth.to_dict()
+        if truth_d is not None:
+            self._emit("/instructor/truth", truth_d)
         req = self._request
         target_zoom = float(getattr(req, "zoom", 1.0) or 1.0)
         a = 1.0 - math.exp(-(1.0 / self.cfg.fps) / max(self.cfg.zoom_tau, 1e-6))
         self._zoom += (target_zoom - self._zoom) * a
+        fov = _fov_deg(self._zoom)
+        info = self._overlay_info()
+        self._emit("/camera/frame", {"t": t, "index": index, "zoom": round(self._zoom, 4)})
+        want_jpeg = self.monitor is not None and index % 2 == 0
+        if self.render_worker is not None:
+            try:
+                self.render_worker.submit(index, t, self._last_sent, truth_d, fov, info, want_jpeg=want_jpeg)
+                for _, jpg in self.render_worker.poll_jpegs():
+                    self._publish("frame", jpg)
+                return
+            except Exception as err:  # the worker died: render here from now on
+                self._fault(t, "render worker", err)
+                self.render_worker = None
+                if self.cfg.video and self.recorder is None:
+                    self._open_recorders(suffix="_rest")
         if truth is not None:
             try:
                 self.backend.set_instructor(truth)
@@ -424,21 +452,19 @@ class Session:
                 self._fault(t, "backend.set_instructor", err)
         try:
             w, h = self.cfg.size
-            img = self.backend.render(fov_deg=_fov_deg(self._zoom), width=w, height=h)
+            img = self.backend.render(fov_deg=fov, width=w, height=h)
         except Exception as err:
             self._fault(t, "backend.render", err)
             img = None
         if img is None:
             img = np.zeros((self.cfg.size[1], self.cfg.size[0], 3), np.uint8)
-        info = self._overlay_info()
         if self.recorder is not None:
             self.recorder.write(img, t)
             if self.overlay_recorder is not None:
                 from .video import draw_overlay
 
                 self.overlay_recorder.write(draw_overlay(img, info), t)
-        self._emit("/camera/frame", {"t": t, "index": index, "zoom": round(self._zoom, 4)})
-        if self.monitor is not None and index % 2 == 0:
+        if want_jpeg:
             try:
                 import cv2
 
@@ -450,6 +476,16 @@ class Session:
                     self._publish("frame", jpg.tobytes())
             except Exception:
                 pass
+
+    def _open_recorders(self, suffix: str = "") -> None:
+        from .video import VideoRecorder
+
+        cfg = self.cfg
+        self.outputs["video"] = self.out / f"video{suffix}.mp4"
+        self.recorder = VideoRecorder(self.outputs["video"], fps=cfg.fps, size=tuple(cfg.size))
+        if cfg.overlay:
+            self.outputs["video_overlay"] = self.out / f"video_overlay{suffix}.mp4"
+            self.overlay_recorder = VideoRecorder(self.outputs["video_overlay"], fps=cfg.fps, size=tuple(cfg.size))
 
     def _overlay_info(self) -> dict:
         rec = self._shot_rec or {}
@@ -503,7 +539,7 @@ class Session:
 
     # ------------------------------------------------------------------ run
     def run(self) -> SessionResult:
-        from ..robot.limits_check import LimitMonitor, SafetyGate
+        from ..robot.limits_check import SafetyGate
         from ..robot.smoother import JointSmoother
 
         cfg = self.cfg
@@ -521,25 +557,42 @@ class Session:
                                      "duration": None if math.isinf(duration) else duration,
                                      "fps": cfg.fps if cfg.video else None, "size": list(cfg.size)})
 
-        self.recorder = self.overlay_recorder = None
+        self.outputs = outputs
+        self.recorder = self.overlay_recorder = self.render_worker = None
         if cfg.video:
-            from .video import VideoRecorder
+            use_worker = cfg.render_process
+            if use_worker is None:
+                use_worker = getattr(self.backend, "name", "") == "pybullet"
+            if use_worker:
+                try:
+                    from .render import RenderWorker
 
-            outputs["video"] = self.out / "video.mp4"
-            self.recorder = VideoRecorder(outputs["video"], fps=cfg.fps, size=tuple(cfg.size))
-            if cfg.overlay:
-                outputs["video_overlay"] = self.out / "video_overlay.mp4"
-                self.overlay_recorder = VideoRecorder(outputs["video_overlay"], fps=cfg.fps, size=tuple(cfg.size))
+                    self.render_worker = RenderWorker(self.out, fps=cfg.fps, size=tuple(cfg.size), overlay=cfg.overlay)
+                    outputs["video"] = self.out / "video.mp4"
+                    if cfg.overlay:
+                        outputs["video_overlay"] = self.out / "video_overlay.mp4"
+                except Exception as err:
+                    self._fault(0.0, "render worker", err)
+                    self.render_worker = None
+            if self.render_worker is None:
+                self._open_recorders()
 
         limits = self.kin.limits
         self.backend.start(self.q0)
         self.planner.reset(self.q0)
         self.smoother = JointSmoother(limits, self.q0, dt=DT)
-        self.limit_monitor = LimitMonitor(limits, dt=DT)
+        self.limit_monitor = BatchLimitMonitor(limits, dt=DT)
         self.gate = SafetyGate(limits)
         self.watchdog = Watchdog(cfg.watchdog)
         self.keepout = KeepOut(cfg.keepout_head, cfg.keepout_hands)
         self._source_cues = bool(getattr(self.source, "provides_cues", False))
+        import inspect
+
+        try:
+            self._det_camera = "camera_position" in inspect.signature(self.detector.update).parameters
+        except (TypeError, ValueError, AttributeError):
+            self._det_camera = False
+        self._camera_pos = self.kin.camera_pose(self.q0)[:3, 3]
         self._cues = None
         self._dout = None
         self._request = None
@@ -550,11 +603,13 @@ class Session:
         self._injected: dict[str, float] = {}
         self._batch_q, self._batch_dq, self._batch_t = [], [], DT
         self._cam_prev = None
+        self._last_sent = self.q0.copy()
         self._backend_ok_since = 0.0
         self._dropped_joints = 0
         self._zoom = 1.0
         self._paused = False
         self._step_ticks = 0
+        self._n_ticks = -1
         if self.monitor is not None:
             self._publish_tree()
 
@@ -622,6 +677,17 @@ class Session:
 
     def _finish(self, t_end: float, wall: float, outputs: dict, started: float) -> None:
         cfg = self.cfg
+        self._flush_batch()
+        frames = None
+        if self.render_worker is not None:
+            try:
+                frames = self.render_worker.close()
+                for e in self.render_worker.errors[:5]:
+                    self._event(t_end, "error", f"render worker: {e}")
+            except Exception as err:
+                self._fault(t_end, "render worker", err)
+        elif self.recorder is not None:
+            frames = self.recorder.frames
         for closer in (self.recorder, self.overlay_recorder):
             if closer is not None:
                 try:
@@ -632,9 +698,15 @@ class Session:
             self.backend.stop()
         except Exception as err:
             self._fault(t_end, "backend.stop", err)
+        close = getattr(self.backend, "close", None)
+        if close is not None:
+            try:
+                close()
+            except Exception as err:
+                self._fault(t_end, "backend.close", err)
         extra = {
-            "scenario": cfg.scenario_name, "tree": str(cfg.tree), "backend": cfg.backend, "planner": cfg.planner,
-            "seed": cfg.seed, "video_frames": getattr(self.recorder, "frames", None),
+            "scenario": cfg.scenario_name, "tree": str(cfg.tree), "backend": cfg.backend, "planner_kind": cfg.planner,
+            "seed": cfg.seed, "video_frames": frames,
             "fps": cfg.fps if cfg.video else None, "exceptions_caught": self.exceptions,
             "errors_by_stage": dict(self._err_counts), "dropped_joints": self._dropped_joints,
             "gate_blocked": self.gate.blocked, "smoother_rejected": getattr(self.smoother, "rejected", 0),
@@ -698,13 +770,16 @@ def make_backend(name: str, cfg: SessionConfig):
     raise UserError(f"unknown backend '{name}' (use pybullet or franka)")
 
 
-def make_planner(name: str, kin):
+def make_planner(name: str, kin, realtime: bool = True):
+    """Our planner or the baseline.  Off the wall clock (``realtime=False``) a slow solve is not a
+    timeout: the take then depends only on its inputs (replays are exact, load does not matter)."""
     from ..errors import UserError
 
     if name in ("mpc", "ours"):
-        from ..planner.mpc import CameraPlanner
+        from ..planner.mpc import CameraPlanner, PlannerConfig
 
-        return CameraPlanner(kin=kin)
+        config = PlannerConfig() if realtime else PlannerConfig(time_limit=10.0)
+        return CameraPlanner(kin=kin, config=config)
     if name == "baseline":
         from ..planner.baseline import BaselinePlanner
 
@@ -742,7 +817,7 @@ def build_session(cfg: SessionConfig, source=None, *, backend=None, planner=None
 
         detector = CueDetector()
     if planner is None:
-        planner = make_planner(cfg.planner, kin)
+        planner = make_planner(cfg.planner, kin, realtime=cfg.realtime or bool(getattr(source, "live", False)))
     if backend is None:
         backend = make_backend(cfg.backend, cfg)
     return Session(cfg, source=source, detector=detector, director=director, planner=planner, backend=backend,

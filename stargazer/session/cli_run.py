@@ -1,0 +1,171 @@
+"""``stargazer run``: one take with a tree, a cue source and a backend, into an output directory.
+
+::
+
+    stargazer run --tree trees/stargazer.yaml --scenario lego --backend pybullet --out out/
+    stargazer run --scenario smoke --no-video --fast --out /tmp/smoke
+    stargazer run --source udp --realtime --duration 120 --out live/      # real sensors
+    stargazer run --source log:out/session.mcap --tree trees/object-lock.yaml --out out2/
+
+Outputs in ``--out``: ``session.mcap``, ``metrics.json``, ``video.mp4`` and
+``video_overlay.mp4`` (unless ``--no-video``), ``timeline.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_TREE = "trees/stargazer.yaml"
+
+
+def resolve_tree(tree: str) -> Path:
+    """A tree path as given, else relative to the repository (``stargazer``, ``trees/x.yaml``)."""
+    from ..errors import UserError
+
+    p = Path(tree)
+    if p.exists():
+        return p
+    for cand in (ROOT / tree, ROOT / "trees" / tree, ROOT / "trees" / f"{tree}.yaml"):
+        if cand.exists():
+            return cand
+    raise UserError(f"{tree}: no such tree file")
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = text.lower().split("x")
+        w, h = int(w), int(h)
+        if w < 16 or h < 16 or w > 4096 or h > 4096:
+            raise ValueError
+        return w, h
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 640x360, got '{text}'") from None
+
+
+def _positive(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got '{text}'") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got '{text}'")
+    return v
+
+
+def add_session_arguments(parser: argparse.ArgumentParser, *, tree_default: str | None = DEFAULT_TREE,
+                          out_default: str | None = None) -> None:
+    """Arguments shared by run, demo and replay."""
+    parser.add_argument("--tree", default=tree_default, help=f"behaviour tree YAML (default {tree_default})")
+    parser.add_argument("--out", default=out_default, required=out_default is None, metavar="DIR",
+                        help="output directory" + (f" (default {out_default})" if out_default else ""))
+    parser.add_argument("--backend", default="pybullet", choices=["pybullet", "franka"], help="robot backend")
+    parser.add_argument("--robot-host", help="Franka controller address (with --backend franka)")
+    parser.add_argument("--yes", action="store_true", help="skip the confirmation before moving a real robot")
+    pace = parser.add_mutually_exclusive_group()
+    pace.add_argument("--realtime", action="store_true", help="pace the session to the wall clock")
+    pace.add_argument("--fast", action="store_true", help="run as fast as possible (default)")
+    parser.add_argument("--video", action=argparse.BooleanOptionalAction, default=True,
+                        help="write video.mp4 from the robot camera (default on)")
+    parser.add_argument("--overlay", action=argparse.BooleanOptionalAction, default=True,
+                        help="also write video_overlay.mp4 with the camera-monitor overlay")
+    parser.add_argument("--fps", type=_positive, default=15.0, help="video frame rate (default 15)")
+    parser.add_argument("--size", type=_size, default=(640, 360), help="video size WxH (default 640x360)")
+    parser.add_argument("--monitor", nargs="?", type=int, const=0, default=None, metavar="PORT",
+                        help="serve the camera monitor on 127.0.0.1 (free port unless PORT)")
+    parser.add_argument("--planner", default="mpc", choices=["mpc", "baseline"],
+                        help="our receding-horizon planner (default) or the paper's baseline")
+    parser.add_argument("--seed", type=int, default=0, help="random seed of the simulated sensors (default 0)")
+    parser.add_argument("--duration", type=_positive, help="stop after this many seconds")
+    parser.add_argument("--watchdog", type=_positive, default=0.5, metavar="S",
+                        help="stop the arm when cues, director or planner stall this long (default 0.5 s)")
+    parser.add_argument("--timeline", action=argparse.BooleanOptionalAction, default=True, help="draw timeline.png")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenario", help="bundled scenario name (lego, smoke, ...) or a scenario YAML")
+    parser.add_argument("--source", default="scenario", metavar="SOURCE",
+                        help="cue source: scenario (default), udp, or log:PATH (a recorded session.mcap)")
+    parser.add_argument("--udp-host", default="127.0.0.1", help="address the UDP inputs bind to (default 127.0.0.1)")
+    add_session_arguments(parser)
+
+
+def config_from_args(args, **overrides):
+    from .session import SessionConfig
+    from .watchdog import WatchdogConfig
+
+    cfg = SessionConfig(
+        tree=str(resolve_tree(args.tree)), out=Path(args.out), backend=args.backend, realtime=bool(args.realtime),
+        video=bool(args.video), overlay=bool(args.overlay), fps=float(args.fps), size=tuple(args.size),
+        seed=int(args.seed), planner=args.planner, duration=args.duration,
+        watchdog=WatchdogConfig(cues=args.watchdog, director=args.watchdog, planner=args.watchdog),
+        timeline=bool(args.timeline), progress=not args.quiet, monitor_port=args.monitor,
+        robot_host=args.robot_host, yes=bool(args.yes),
+    )
+    for k, v in overrides.items():
+        setattr(cfg, k, v)
+    return cfg
+
+
+def start_monitor(cfg):
+    if cfg.monitor_port is None:
+        return None
+    from .monitor import MonitorServer
+
+    mon = MonitorServer(port=cfg.monitor_port)
+    mon.start()
+    print(f"camera monitor: {mon.url}", file=sys.stderr)
+    return mon
+
+
+def execute(cfg, source, quiet: bool = False) -> int:
+    """Build and run the session, print where the outputs went; exit code."""
+    from .session import build_session
+
+    monitor = start_monitor(cfg)
+    try:
+        session = build_session(cfg, source=source, monitor=monitor)
+        result = session.run()
+    finally:
+        if monitor is not None:
+            monitor.stop()
+    report(result, quiet=quiet)
+    return 0 if result.completed else 130
+
+
+def report(result, quiet: bool = False, stream=None) -> None:
+    stream = stream or sys.stdout
+    m = result.metrics
+    print(f"session written to {result.out}/", file=stream)
+    for name, path in result.outputs.items():
+        if Path(path).exists():
+            print(f"  {name:14s} {path}", file=stream)
+    if quiet:
+        return
+    lim = sum(m["limits"].values())
+    agree = "n/a" if m.get("agreement") is None else f"{m['agreement']:.3f}"
+    rtf = m.get("realtime_factor")
+    print(f"  {m['duration_s']:.1f} s of session in {m['wall_s']:.1f} s ({rtf:.1f}x real time), "
+          f"agreement {agree}, {len(m['transitions'])} shot changes, {lim} limit violations, "
+          f"{m['recoveries']} recoveries, planner p99 {m['planner']['solve_ms_p99'] or 0:.1f} ms, "
+          f"peak RSS {m['peak_rss_mb']:.0f} MB", file=stream)
+
+
+def run(args) -> int:
+    from .sources import open_source
+
+    cfg = config_from_args(args)
+    if args.source in (None, "scenario") and not args.scenario:
+        from ..errors import UserError
+
+        raise UserError("stargazer run: give --scenario NAME|FILE (bundled: see stargazer/sim/scenarios), "
+                        "or --source udp|log:PATH")
+    if args.source == "udp":
+        cfg.realtime = True
+    source = open_source(args.source, args.scenario, seed=cfg.seed, duration=args.duration, host=args.udp_host) \
+        if args.source == "udp" else open_source(args.source, args.scenario, seed=cfg.seed)
+    cfg.scenario_name = args.scenario if args.source in (None, "scenario") else getattr(source, "scenario", None)
+    return execute(cfg, source)
