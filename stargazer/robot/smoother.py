@@ -117,6 +117,20 @@ class JointSmoother:
         self._target_q, self._target_dq = q, dq
         self._pending = True
 
+    def reset(self, q, dq=None, ddq=None) -> None:
+        """Restart from a measured state (e.g. after a teleport); the target becomes ``q``."""
+        q = np.asarray(q, float)
+        if q.shape != (self.n,) or not np.all(np.isfinite(q)):
+            raise ValueError(f"reset needs {self.n} finite joint positions")
+        self._q = np.clip(q, self.limits.lower, self.limits.upper)
+        self._dq = np.zeros(self.n) if dq is None else np.clip(np.asarray(dq, float), -self.limits.velocity, self.limits.velocity)
+        self._ddq = np.zeros(self.n) if ddq is None else np.clip(np.asarray(ddq, float), -self.limits.acceleration, self.limits.acceleration)
+        self._traj = None
+        self._target_q, self._target_dq = self._q.copy(), np.zeros(self.n)
+        self._pending = False
+        if self._stopped or not self.at_rest:
+            self._plan_stop()
+
     def stop(self) -> None:
         """Decelerate to rest along a jerk-limited path (and stay there until :meth:`resume`)."""
         if not self._stopped:
