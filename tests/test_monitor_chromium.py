@@ -1,65 +1,53 @@
 """The camera monitor in real headless Chromium (Debian's, through Playwright).
 
-A small session loop drives the page: a real py_trees tree ticked at 20 Hz whose condition
-reads a cue flag, frames rendered with the overlay, and the monitor's controls applied the
-way the session applies them (pause, step n ticks, inject a cue for a duration, reload).
+A small session loop drives the page: the real director (default tree ``trees/stargazer.yaml``
+and the shipped shots) ticked at 20 Hz on cues from a fixed instructor pose, frames published
+as RGB arrays, and the monitor's controls applied the way the session applies them (pause,
+step n ticks, inject a cue for a duration, reload).
 """
 
 from __future__ import annotations
 
-import operator
+import os
 import tempfile
 import threading
 import time
-import uuid
 
 import numpy as np
 import pytest
 
-from conftest import require_system
+from conftest import ROOT, require_system
 from stargazer.session.monitor import MonitorServer
 
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
+SCREENSHOT = os.environ.get("STARGAZER_MONITOR_SCREENSHOT")  # set to a .png path to look at the page
+ACTION = "director.shots.action"
+OBJECT = "director.shots.pointing.sequence.selector.object"
+POINT_CUE = "director.shots.pointing.sequence.point"
+
+POSE_POINTS = {"head": [1.7, 0, 0.5], "eyes": [1.7, 0, 0.48], "torso": [1.75, 0, 0.3], "hands_mid": [1.3, 0, 0.1],
+               "fingertip_left": [1.3, -0.15, 0.1], "fingertip_right": [1.25, 0.15, 0.1], "fingertip_mid": [1.3, 0, 0.1],
+               "pointing_tip": [1.25, 0.15, 0.1], "pointing_focus": [1.2, 0.2, 0.05]}
+POSE_VALUES = {"hands_spread": 0.15, "torso_normal": np.array([-1.0, 0.0]), "pointing_side": "right"}
+
 
 class MiniSession(threading.Thread):
-    """Ticks ``Stargazer = Selector[Object = Sequence[Point?, point], follow_hands]``."""
+    """The director on a steady pose; injected cue flags come from the monitor."""
 
     def __init__(self, mon: MonitorServer, rate: float = 20.0):
         super().__init__(daemon=True)
-        import py_trees
+        from stargazer.director.director import Director
+        from stargazer.shots.library import ShotLibrary
 
         self.mon, self.dt = mon, 1.0 / rate
-        self.key = "point_" + uuid.uuid4().hex[:8]
-        self.bb = py_trees.blackboard.Client(name="mini-session")
-        self.bb.register_key(self.key, access=py_trees.common.Access.WRITE)
-        self.bb.set(self.key, False)
-        cond = py_trees.behaviours.CheckBlackboardVariableValue(
-            "Point?", check=py_trees.common.ComparisonExpression(self.key, True, operator.eq))
-        obj = py_trees.composites.Sequence("Object", memory=False, children=[cond, py_trees.behaviours.Running("point")])
-        self.root = py_trees.composites.Selector("Stargazer", memory=False,
-                                                 children=[obj, py_trees.behaviours.Running("follow_hands")])
+        self.director = Director.load(str(ROOT / "trees" / "stargazer.yaml"), ShotLibrary.load())
+        self.points = {k: np.asarray(v, float) for k, v in POSE_POINTS.items()}
         self.t, self.ticks, self.paused, self.steps = 0.0, 0, False, 0
         self.injected: dict[str, float] = {}
         self.reloads = 0
         self.stop_flag = threading.Event()
-
-    def structure(self, node=None):
-        node = node or self.root
-        return {"name": node.name, "type": type(node).__name__, "children": [self.structure(c) for c in node.children]}
-
-    def statuses(self):
-        out = {}
-
-        def walk(node, prefix):
-            path = f"{prefix}/{node.name}" if prefix else node.name
-            out[path] = node.status.value
-            for c in node.children:
-                walk(c, path)
-
-        walk(self.root, "")
-        return out
 
     def apply_controls(self):
         for c in self.mon.controls():
@@ -73,11 +61,14 @@ class MiniSession(threading.Thread):
                 self.injected[c.cue] = self.t + c.duration
             elif c.kind == "reload":
                 self.reloads += 1
-                self.mon.publish("tree", self.structure())
+                self.director.reload()
+                self.mon.publish("tree", self.director.tree_structure())
                 self.mon.publish("event", {"t": self.t, "kind": "reload", "message": "tree reloaded (monitor)"})
 
     def run(self):
-        self.mon.publish("tree", self.structure())
+        from stargazer.cues.cueset import Cues
+
+        self.mon.publish("tree", self.director.tree_structure())
         shot = None
         while not self.stop_flag.is_set():
             self.apply_controls()
@@ -86,19 +77,22 @@ class MiniSession(threading.Thread):
                 continue
             if self.steps:
                 self.steps -= 1
-            flags = {k: self.t < until for k, until in self.injected.items()}
-            self.bb.set(self.key, bool(flags.get("point_right")))
-            self.root.tick_once()
+            flags = {"hands_visible": True, "head_visible": True}
+            flags.update({k: self.t < until for k, until in self.injected.items()})
+            if flags.get("point_right") or flags.get("point_left"):
+                flags["point"] = True
+            cues = Cues(t=self.t, flags=flags, points=self.points, values=POSE_VALUES)
+            out = self.director.tick(cues)
             self.ticks += 1
-            st = self.statuses()
-            self.mon.publish("tick", {"t": round(self.t, 3), "statuses": st,
-                                      "blackboard_changes": {"pointing": bool(flags.get("point_right")), "ticks": self.ticks}})
-            self.mon.publish("cues", {"t": self.t, "flags": flags})
-            now = "point" if st["Stargazer/Object/point"] == "RUNNING" else "follow_hands"
-            if now != shot:
-                shot = now
-                self.mon.publish("shot", {"t": self.t, "shot": now, "kind": "object" if now == "point" else "action",
-                                          "modifiers": {"framing": "normal", "angle": "standard"}, "movement": "track"})
+            snap = out.snapshot.to_dict()
+            snap["blackboard_changes"]["ticks"] = self.ticks
+            self.mon.publish("tick", snap)
+            self.mon.publish("cues", cues.to_dict())
+            if out.shot != shot:
+                shot = out.shot
+                self.mon.publish("shot", {"t": self.t, "shot": out.shot, "kind": out.kind, "cue": out.cue,
+                                          "modifiers": {"framing": out.modifiers.framing, "angle": out.modifiers.angle},
+                                          "movement": "track"})
             if self.ticks % 2 == 0:
                 img = np.zeros((90, 160, 3), np.uint8)
                 img[:, : (self.ticks * 4) % 160] = (60, 120, 200)
@@ -139,6 +133,16 @@ def live(browser):
 BB_TICKS = "+(document.querySelector('#blackboard tr[data-key=\"ticks\"] td:last-child') || {}).textContent"
 
 
+def count_nodes(tree):
+    return 1 + sum(count_nodes(c) for c in tree.get("children", []))
+
+
+def wait_status(page, path, want, timeout=5000):
+    page.wait_for_function(f"""() => {{
+        const n = document.querySelector('#tree g.node[data-path="{path}"]');
+        return n && n.dataset.status === '{want}'; }}""", timeout=timeout)
+
+
 def status(page, path):
     return page.get_attribute(f'#tree g.node[data-path="{path}"]', "data-status")
 
@@ -146,14 +150,14 @@ def status(page, path):
 def test_page_loads_and_statuses_update_live(live):
     mon, sess, page = live
     assert page.title() == "Stargazer camera monitor"
-    page.wait_for_selector('#tree g.node[data-path="Stargazer/Object/Point?"]')
-    assert page.locator("#tree g.node").count() == 5
+    page.wait_for_selector(f'#tree g.node[data-path="{POINT_CUE}"]')
+    n_nodes = page.locator("#tree g.node").count()
+    assert n_nodes == count_nodes(sess.director.tree_structure()) > 30
     page.wait_for_function("document.getElementById('conn').textContent === 'live'")
-    page.wait_for_function("""() => {
-        const n = document.querySelector('#tree g.node[data-path="Stargazer/follow_hands"]');
-        return n && n.dataset.status === 'RUNNING'; }""")
-    assert status(page, "Stargazer/Object/Point?") == "FAILURE"
-    assert status(page, "Stargazer") == "RUNNING"
+    wait_status(page, ACTION, "RUNNING")
+    assert status(page, POINT_CUE) == "FAILURE"
+    assert status(page, OBJECT) == "INVALID"  # not ticked while the selector stops at an earlier child
+    assert "shot action" in page.text_content(f'#tree g.node[data-path="{ACTION}"]')
     # the tick counter and clock keep moving while the session runs
     n0 = int(page.get_attribute("body", "data-ticks"))
     page.wait_for_function(f"+document.body.dataset.ticks >= {n0 + 5}")
@@ -161,28 +165,29 @@ def test_page_loads_and_statuses_update_live(live):
     # camera preview, shot widget, pointing dots, blackboard
     page.wait_for_function("document.getElementById('frame').naturalWidth === 160")
     assert page.get_attribute("#shot-icon", "data-kind") == "action"
-    assert page.text_content("#shot-name") == "follow_hands"
+    assert page.text_content("#shot-name") == "action"
     assert "off" in page.get_attribute("#point-right", "class")
     assert page.text_content("#framing") == "NORMAL" and page.text_content("#movement") == "TRACK"
     page.wait_for_selector('#blackboard tr[data-key="ticks"]')
+    page.wait_for_selector('#blackboard tr[data-key="shot"]')
 
 
 def test_inject_cue_changes_the_tree_and_widgets(live):
     mon, sess, page = live
-    page.wait_for_selector('#tree g.node[data-path="Stargazer/Object/point"]')
+    page.wait_for_selector(f'#tree g.node[data-path="{OBJECT}"]')
     page.select_option("#inject-cue", "point_right")
     page.fill("#inject-duration", "1.5")
     page.click("#btn-inject")
     page.wait_for_function("document.getElementById('control-status').textContent.includes('point_right for 1.5 s')")
-    page.wait_for_function("""() => document.querySelector('#tree g.node[data-path="Stargazer/Object/point"]')
-                                      .dataset.status === 'RUNNING'""", timeout=5000)
+    wait_status(page, OBJECT, "RUNNING")
+    wait_status(page, POINT_CUE, "SUCCESS")
     assert sess.injected.get("point_right") is not None
     page.wait_for_function("document.getElementById('point-right').classList.contains('on')")
     page.wait_for_function("document.getElementById('shot-icon').dataset.kind === 'object'")
     page.wait_for_function("document.getElementById('cue-strip').dataset.cues.includes('point_right')")
     # after 1.5 s of session time the cue ends and the default shot comes back
-    page.wait_for_function("""() => document.querySelector('#tree g.node[data-path="Stargazer/follow_hands"]')
-                                      .dataset.status === 'RUNNING'""", timeout=5000)
+    wait_status(page, ACTION, "RUNNING")
+    assert status(page, OBJECT) == "INVALID"
     # a bad duration is refused with a message and nothing is queued
     page.fill("#inject-duration", "0")
     before = dict(sess.injected)
@@ -217,6 +222,13 @@ def test_pause_and_step_one_tick(live):
     page.click("#btn-pause")  # now "Resume"
     page.wait_for_function(f"{BB_TICKS} > {ticks + 5}")
     assert not sess.paused
+    # reload: the session re-reads the tree and the page redraws it and logs the event
+    page.click("#btn-reload")
+    page.wait_for_function("document.getElementById('events').textContent.includes('tree reloaded (monitor)')")
+    assert sess.reloads == 1
+    wait_status(page, ACTION, "RUNNING")
+    if SCREENSHOT:
+        page.screenshot(path=SCREENSHOT, full_page=True)
 
 
 def test_buttons_send_the_right_controls(browser):

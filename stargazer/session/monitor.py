@@ -24,8 +24,9 @@ HTTP interface: ``GET /`` the page, ``GET /state`` everything as JSON, ``GET /ev
 stream (``event: <kind>``, JSON ``data``), ``GET /frame.jpg`` the latest frame (204 before the
 first), ``POST /control`` a JSON control (400 with a message if malformed).
 
-Node statuses are keyed by node path: the names from the root joined with ``/`` (or a node's
-own ``path`` field when the tree structure carries one).
+Node statuses are keyed by node path: a node's ``status_of`` or ``path`` field when the tree
+structure carries one (the director's does), else the names from the root joined with ``/``.
+Each tick's ``statuses`` lists the nodes ticked that tick; the others show as not ticked.
 """
 
 from __future__ import annotations
@@ -225,7 +226,8 @@ class MonitorServer:
                 msg = data
             elif kind == "tick":
                 self._tick_t = data.get("t")
-                self._statuses.update(data.get("statuses") or {})
+                # nodes not listed were not ticked this tick: they show as "not ticked"
+                self._statuses = dict(data.get("statuses") or {})
                 changes = data.get("blackboard_changes") or {}
                 self._blackboard.update(changes)
                 msg = {"t": self._tick_t, "statuses": dict(self._statuses), "blackboard_changes": changes}

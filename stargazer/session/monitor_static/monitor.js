@@ -90,7 +90,7 @@
       rows.push({ node, depth, path, parentRow });
       for (const child of node.children || []) walk(child, depth + 1, path, row);
     })(tree, 0, "", -1);
-    const ROW = 26, INDENT = 22, PAD = 6;
+    const ROW = 23, INDENT = 18, PAD = 6;
     let width = 200;
     const g = document.createElementNS(SVGNS, "g");
     svg.appendChild(g);
@@ -108,10 +108,12 @@
       const ng = document.createElementNS(SVGNS, "g");
       ng.setAttribute("class", "node");
       ng.dataset.path = r.path;
+      ng.dataset.key = r.node.status_of ? String(r.node.status_of) : r.path; // whose status to show
       ng.dataset.name = r.node.name;
       ng.dataset.status = "INVALID";
-      const label = String(r.node.name);
-      const type = r.node.type ? String(r.node.type) : "";
+      const label = String(r.node.label || r.node.name);
+      let type = r.node.type ? String(r.node.type) : "";
+      if (label.toLowerCase().startsWith(type.toLowerCase())) type = ""; // "sequence", "shot object" say it already
       const w = 16 + label.length * 7.2 + (type ? 10 + type.length * 6 : 0);
       const rect = document.createElementNS(SVGNS, "rect");
       rect.setAttribute("x", x); rect.setAttribute("y", y);
@@ -136,8 +138,8 @@
 
   function applyStatuses() {
     for (const ng of $("tree").querySelectorAll("g.node")) {
-      let s = st.statuses[ng.dataset.path];
-      if (s === undefined) s = st.statuses[ng.dataset.name];
+      let s = st.statuses[ng.dataset.key];
+      if (s === undefined) s = st.statuses[ng.dataset.path];
       ng.dataset.status = s || "INVALID";
     }
   }
