@@ -130,3 +130,14 @@ def test_streaming_moving_targets_tracks_them(kin):
         errs.append(np.abs(sm.output().q - q).max())
     assert mon.total == 0
     assert np.median(errs[10:]) < 0.01
+
+
+def test_reset_from_a_moving_state_brakes_within_limits(kin):
+    sm = JointSmoother(kin.limits, NEUTRAL_Q)
+    mon = LimitMonitor(sm.limits)
+    sm.reset(NEUTRAL_Q, 0.8 * sm.limits.velocity)
+    mon.observe(sm.output().q)
+    run(sm, mon, 2000)
+    assert sm.at_rest
+    assert mon.total == 0, mon.first
+    assert np.all(sm.output().q > NEUTRAL_Q)  # it kept going forward while braking
