@@ -3,7 +3,8 @@
 #   recovery      subject lost -> hold the last framing, widen after 2 s
 #   instructor    a hand above the shoulder for 1 s (then stays until the instructor points)
 #   object/truck  single-hand pointing follows the pointing hand; a fast sweep trucks
-#   orbit         two-hand pointing orbits the fingertips' midpoint; any explicit cue interrupts it
+#   orbit         two-hand pointing orbits the fingertips' midpoint for 10 s; an explicit cue
+#                 (raise hand, single-hand pointing) interrupts it
 #   action        the default: follow the hands
 #
 # Framing and angle run beside the shots: speech asks for tight framing or a high angle,
@@ -38,6 +39,7 @@ main:
             - set: {presenting: false}
             - shot: orbit
               preempt: true
+              dwell: 10s       # the whole arc, unless an explicit cue cuts in
         - sequence:
             - check: {presenting: true}
             - shot: instructor

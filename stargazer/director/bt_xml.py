@@ -143,6 +143,8 @@ def _node_el(node: Node, name: str) -> ET.Element:
             attrs["shot"] = xml_value(p["shot"])
             if "preempt" in p:
                 attrs["preempt"] = xml_value(p["preempt"])
+            if "dwell" in p:
+                attrs["dwell"] = xml_value(p["dwell"])
         elif t in ("framing", "angle"):
             attrs["value"] = xml_value(p[t])
         elif t == "set":

@@ -128,6 +128,7 @@ class Director:
         self.root: py_trees.behaviour.Behaviour | None = None
         self.shot: str | None = None
         self.shot_since = 0.0
+        self.shot_dwell = 0.0
         self.shot_memory: dict = {}
         self._candidate_memory: dict[str, dict] = {}
         self._req_cache: dict[str, Any] = {}
@@ -249,10 +250,13 @@ class Director:
         if ctx.proposal is not None:
             name, preempt, node = ctx.proposal
             if name != self.shot:
-                dwell = float(getattr(self._shot_obj(self.shot), "min_dwell", 0.0)) if self.shot else 0.0
-                if self.shot is None or preempt or t - self.shot_since >= dwell - 1e-9:
+                if self.shot is None or preempt or t - self.shot_since >= self.shot_dwell - 1e-9:
                     mem = self._candidate_memory.get(name, {})
                     self.shot, self.shot_since, self.shot_memory = name, t, mem
+                    dwell = node.port("dwell") if hasattr(node, "port") else None
+                    if dwell is None or dwell < 0:
+                        dwell = float(getattr(self._shot_obj(name), "min_dwell", 0.0))
+                    self.shot_dwell = float(dwell)
                     self._candidate_memory = {}
                     self._req_cache.pop(name, None)
                     changed = True

@@ -135,7 +135,7 @@ class Cue(_Leaf):
         if self.port("negate"):
             on = not on
         if on:
-            self.ctx.condition_succeeded(self.label(), self)
+            self.ctx.condition_succeeded(("not " if self.port("negate") else "") + name, self)
             return Status.SUCCESS
         return Status.FAILURE
 
@@ -168,7 +168,7 @@ class Planner(Cue):
         tracker = self.ctx.tracker(f"planner_{status}", self.port("debounce") or 0.0)
         on = tracker.held(self.port("hold") or 0.0, self.ctx.t) != bool(self.port("negate"))
         if on:
-            self.ctx.condition_succeeded(self.label(), self)
+            self.ctx.condition_succeeded(f"planner_{status}", self)
             return Status.SUCCESS
         return Status.FAILURE
 
@@ -187,6 +187,7 @@ class Shot(_Leaf):
     INPUT_PORTS = {
         "shot": PortInformation(str, description="shot name (shots/*.yaml)"),
         "preempt": PortInformation(bool, default_value=False, description="ignore the active shot's minimum dwell"),
+        "dwell": PortInformation(float, default_value=-1.0, description="minimum dwell once started (s); -1: the shot's min_dwell"),
     }
 
     def update(self) -> Status:
@@ -199,7 +200,11 @@ class Shot(_Leaf):
 
     def label(self) -> str:
         p = self.ports_for_display()
-        return f"shot {p.get('shot')}" + (" (preempt)" if p.get("preempt") is True else "")
+        text = f"shot {p.get('shot')}" + (" (preempt)" if p.get("preempt") is True else "")
+        d = p.get("dwell")
+        if d is not None and not (isinstance(d, float) and d < 0):
+            text += f" dwell {_fmt_s(d) if isinstance(d, float) else d}"
+        return text
 
 
 class _Modifier(_Leaf):
@@ -305,7 +310,7 @@ class CheckBlackboard(_Leaf):
         if actual is None or expected is None:
             return Status.FAILURE
         if convert_value(actual, self.value_type) == convert_value(expected, self.value_type):
-            self.ctx.condition_succeeded(self.label(), self)
+            self.ctx.condition_succeeded(self._get_blackboard_key("input_key").rsplit("/", 1)[-1], self)
             return Status.SUCCESS
         return Status.FAILURE
 
@@ -486,7 +491,7 @@ class CueGuard(PortsMixin, py_trees.decorators.EternalGuard, register=False):
         negate, cue, hold, debounce = self._parsed
         on = self.ctx.tracker(cue, debounce).held(hold, self.ctx.t) != negate
         if on:
-            self.ctx.condition_succeeded(text, self)
+            self.ctx.condition_succeeded(("not " if negate else "") + cue, self)
         return on
 
 
