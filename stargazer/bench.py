@@ -16,6 +16,7 @@ TARGETS: dict[str, tuple[str, str]] = {
     "cues": ("stargazer.cues.bench", "detector latency, false activations, classifier and speech P/R"),
     "session": ("stargazer.session.bench", "real-time factor, memory and scores of whole sessions"),
     "transport": ("stargazer.session.bench_transport", "Zenoh pub->sub latency and message rates"),
+    "robot": ("stargazer.robot.bench_franky", "franky-sim tracking: streaming our Ruckig output vs. franky's own waypoints"),
     "faults": ("stargazer.session.bench_faults", "fault injection: violations, recoveries, continuity"),
 }
 
