@@ -224,9 +224,11 @@ def to_xml(doc: TreeDoc, with_model: bool = True) -> ET.Element:
     root = ET.Element("root", {"BTCPP_format": "4", "main_tree_to_execute": MAIN_ID})
     if doc.blackboard:
         root.append(ET.Comment(" blackboard: " + ", ".join(f"{k}={xml_value(v)} ({t})" for k, (t, v, _l) in doc.blackboard.items()) + " "))
-    assert doc.main is not None
-    main = ET.SubElement(root, "BehaviorTree", {"ID": MAIN_ID})
-    main.append(_node_el(doc.main, _root_name(doc.main)))
+    if doc.main is not None:
+        main = ET.SubElement(root, "BehaviorTree", {"ID": MAIN_ID})
+        main.append(_node_el(doc.main, _root_name(doc.main)))
+    else:
+        del root.attrib["main_tree_to_execute"]
     for sd in doc.subtrees.values():
         if sd.root is None:
             continue

@@ -79,9 +79,10 @@ def cmd_check(args: argparse.Namespace) -> int:
     for f in args.files:
         before = len(problems.items)
         doc = check_tree(f, lib, problems)
-        if len(problems.items) == before and doc.main is not None:
-            n = sum(1 for _ in doc.main.walk())
-            ok_lines.append(f"{f}: ok ({n} nodes in main, {len(doc.subtrees)} subtrees, {len(doc.files) - 1} imports)")
+        if len(problems.items) == before:
+            n = sum(1 for _ in doc.main.walk()) if doc.main is not None else 0
+            what = f"{n} nodes in main" if doc.main is not None else "no main (a subtree library)"
+            ok_lines.append(f"{f}: ok ({what}, {len(doc.subtrees)} subtrees, {len(doc.files) - 1} imports)")
     if problems:
         for line in problems.lines():
             print(line, file=sys.stderr)

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import py_trees
 
-from ..errors import Problems, UserError
+from ..errors import Location, Problems, UserError
 from .build import build_tree, dispose_tree
 from .bt_xml import TAG_TYPES, to_xml
 from .context import DirectorContext, PlannerFeedback
@@ -161,6 +161,8 @@ class Director:
         problems = Problems()
         doc = check_tree(path, self.shots, problems)
         problems.raise_if_any()
+        if doc.main is None:
+            raise UserError("this file defines only subtrees: it has no 'main:' to run", Location(path, 1, 1))
         root = build_tree(to_xml(doc, with_model=False), ctx=self.ctx, namespace=self.namespace)
         return doc, root
 

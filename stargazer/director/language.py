@@ -291,7 +291,7 @@ class _Reader:
         seen.add(key)
         assert self.doc is not None
         if not path.exists() and at is not None:
-            self.err(at, f"cannot import '{path}': file not found")
+            self.err(at, f"cannot import '{path.name}': file not found")
             return
         try:
             data = load_yaml(path)
@@ -326,7 +326,8 @@ class _Reader:
             if "blackboard" in data:
                 self._blackboard(data["blackboard"], data.value_loc("blackboard"))
             if "main" not in data:
-                self.err(file_loc, "missing 'main:' (the tree to run)")
+                if "subtrees" not in data:
+                    self.err(file_loc, "missing 'main:' (the tree to run) or 'subtrees:' (a library of subtrees)")
             else:
                 self.doc.main = self.node(data["main"], data.value_loc("main"))
 
@@ -555,7 +556,7 @@ class _Reader:
         ploc = value.value_loc(t)
         self._primary(node, spec, primary, ploc, value)
         for pname, (ptype, default) in spec.params.items():
-            if pname == "do":
+            if pname == "do" or pname == "selected" or (t == "cue" and pname in _COND_PARAMS):
                 continue
             if pname in value:
                 self.param(node, pname, _ptype(ptype), value[pname], value.value_loc(pname), pname in spec.refs)
@@ -723,6 +724,10 @@ def _ptype(t: str) -> str:
     return {"policy": "str", "oneshot": "str", "names": "str", "node": "str"}.get(t, t)
 
 
+def _a(type_name: str) -> str:
+    return ("an " if type_name[0] in "aeiou" else "a ") + type_name
+
+
 def _show(value: Any) -> str:
     if isinstance(value, str):
         return f"'{value}'"
@@ -824,7 +829,7 @@ def _scope_checks(node: Node, sd: SubtreeDef | None, doc: TreeDoc, r: _Reader, w
             return None
         declared = scope[key]
         if expected is not None and not compatible(declared, expected):
-            r.err(loc, f"key '{{{key}}}' is a {declared} but {what} needs a {expected}")
+            r.err(loc, f"key '{{{key}}}' is {_a(declared)} but {what} needs {_a(expected)}")
         return declared
 
     types = _PARAM_TYPES.get(node.type, {})
@@ -835,7 +840,7 @@ def _scope_checks(node: Node, sd: SubtreeDef | None, doc: TreeDoc, r: _Reader, w
                     r.err(node.param_locs[p], f"'{v}' cannot be used here: in the main tree a {node.type} needs a literal value (decorators are built when the tree loads)")
                     continue
                 written.setdefault("@const", {}).setdefault(v.key, node.param_locs[p])
-            resolve(v.key, node.param_locs[p], types.get(p), f"{node.type} {p}")
+            resolve(v.key, node.param_locs[p], types.get(p), node.type if p == node.type else f"{node.type} {p}")
     if node.type in ("set", "check") and "key" in node.params:
         key = node.params["key"]
         kloc = node.param_locs["key"]
@@ -892,7 +897,7 @@ def _subtree_calls(doc: TreeDoc, r: _Reader, written: dict[str, dict[str, Locati
                         where = f"subtree '{caller.name}' has no parameter" if caller is not None else "no blackboard variable"
                         r.err(loc, f"unresolved key '{{{v.key}}}': {where} '{v.key}'{hint}")
                     elif not compatible(scope[v.key], decl.type):
-                        r.err(loc, f"key '{{{v.key}}}' is a {scope[v.key]} but parameter '{k}' of subtree '{name}' needs a {decl.type}")
+                        r.err(loc, f"key '{{{v.key}}}' is {_a(scope[v.key])} but parameter '{k}' of subtree '{name}' needs {_a(decl.type)}")
                 else:
                     if k in written.get(name, {}) and k != "@const":
                         r.err(loc, f"subtree '{name}' writes parameter '{k}': pass a blackboard key like '{{{k}}}', not a value")
@@ -915,7 +920,7 @@ def _subtree_calls(doc: TreeDoc, r: _Reader, written: dict[str, dict[str, Locati
         for callee, loc in calls.get(name, []):
             if callee in stack:
                 cycle = stack[stack.index(callee):] + [callee]
-                key = (loc.file, loc.line, loc.col)
+                key = frozenset(cycle)
                 if key not in reported:
                     reported.add(key)
                     r.err(loc, "subtree cycle: " + " -> ".join(cycle))

@@ -1,0 +1,3 @@
+main:
+  timeout: soon
+  do: {shot: action}

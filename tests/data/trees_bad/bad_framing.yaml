@@ -1,0 +1,2 @@
+main:
+  sequence: [{cue: speech_tight}, {framing: closeup}]

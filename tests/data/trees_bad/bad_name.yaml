@@ -1,0 +1,3 @@
+main:
+  shot: action
+  name: my.shot

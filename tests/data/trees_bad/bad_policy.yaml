@@ -1,0 +1,3 @@
+main:
+  parallel: [{shot: action}]
+  policy: success_on_any

@@ -1,0 +1,4 @@
+main:
+  sequence:
+    - cue: raise_hand for 1.0min
+    - shot: instructor

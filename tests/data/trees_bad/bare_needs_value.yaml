@@ -1,0 +1,2 @@
+main:
+  selector: [sequence, {shot: action}]

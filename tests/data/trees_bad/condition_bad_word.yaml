@@ -1,0 +1,4 @@
+main:
+  sequence:
+    - cue: raise_hand during 1s
+    - shot: instructor

@@ -1,0 +1,8 @@
+subtrees:
+  a:
+    do: {subtree: b}
+  b:
+    do:
+      sequence: [{cue: point}, {subtree: a}]
+main:
+  subtree: a

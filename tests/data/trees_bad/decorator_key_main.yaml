@@ -1,0 +1,4 @@
+blackboard: {patience: 2.0}
+main:
+  timeout: "{patience}"
+  do: hold

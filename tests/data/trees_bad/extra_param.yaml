@@ -1,0 +1,5 @@
+main:
+  sequence:
+    - cue: point
+      fro: 1s
+    - shot: object

@@ -1,0 +1,5 @@
+main:
+  selector:
+    - shot: object
+      preempt: maybe
+    - shot: action

@@ -1,0 +1,3 @@
+main:
+  retry: three
+  do: {shot: action}

@@ -1,0 +1,2 @@
+import: [nowhere.yaml]
+main: {shot: action}

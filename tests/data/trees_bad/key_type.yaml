@@ -1,0 +1,3 @@
+blackboard: {count: 3}
+main:
+  shot: "{count}"

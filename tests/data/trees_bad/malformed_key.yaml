@@ -1,0 +1,3 @@
+blackboard: {which: action}
+main:
+  shot: "{which"

@@ -1,0 +1,2 @@
+main:
+  timeout: 2s

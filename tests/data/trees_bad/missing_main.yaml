@@ -1,0 +1,1 @@
+blackboard: {locked: false}

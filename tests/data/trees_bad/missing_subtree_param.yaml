@@ -1,0 +1,7 @@
+subtrees:
+  follow:
+    params: {hand: cue}
+    do:
+      sequence: [{cue: "{hand}"}, {shot: object}]
+main:
+  subtree: follow

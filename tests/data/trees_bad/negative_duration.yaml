@@ -1,0 +1,5 @@
+main:
+  sequence:
+    - cue: point
+      debounce: -0.5s
+    - shot: object

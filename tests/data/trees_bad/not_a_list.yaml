@@ -1,0 +1,2 @@
+main:
+  sequence: {shot: action}

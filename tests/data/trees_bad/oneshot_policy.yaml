@@ -1,0 +1,3 @@
+main:
+  oneshot: {shot: action}
+  policy: always

@@ -1,0 +1,5 @@
+subtrees:
+  s:
+    params: {hold: seconds}
+    do: {shot: action}
+main: {subtree: s}

@@ -1,0 +1,2 @@
+blackboard: {framing: tight}
+main: {shot: action}

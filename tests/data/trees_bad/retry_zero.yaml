@@ -1,0 +1,3 @@
+main:
+  retry: 0
+  do: {shot: action}

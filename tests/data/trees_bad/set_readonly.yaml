@@ -1,0 +1,2 @@
+main:
+  sequence: [{set: {shot: object}}, {shot: action}]

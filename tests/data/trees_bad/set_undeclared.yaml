@@ -1,0 +1,3 @@
+blackboard: {locked: false}
+main:
+  sequence: [{set: {lockd: true}}, {shot: action}]

@@ -1,0 +1,3 @@
+blackboard: {locked: false}
+main:
+  sequence: [{set: {locked: yes please}}, {shot: action}]

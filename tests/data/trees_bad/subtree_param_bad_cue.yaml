@@ -1,0 +1,8 @@
+subtrees:
+  follow:
+    params: {hand: cue}
+    do:
+      sequence: [{cue: "{hand}"}, {shot: object}]
+main:
+  subtree: follow
+  hand: point_middle

@@ -1,0 +1,4 @@
+main:
+  selector:
+    - reset: now
+    - shot: action

@@ -1,0 +1,4 @@
+main:
+  sequence:
+    - cue: point
+      shot: object

@@ -1,0 +1,2 @@
+main:
+  selector: [resett, {shot: action}]

@@ -1,0 +1,4 @@
+main:
+  sequence:
+    - cue: raise_hnd for 1s
+    - shot: instructor

@@ -1,0 +1,5 @@
+subtrees:
+  follow:
+    do: {shot: object}
+main:
+  subtree: folow

@@ -1,0 +1,3 @@
+subtree:
+  a: {do: {shot: action}}
+main: {shot: action}

@@ -1,0 +1,2 @@
+main:
+  shot: "{which}"

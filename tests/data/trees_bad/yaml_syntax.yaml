@@ -1,0 +1,2 @@
+main:
+  sequence: [{cue: point}, {shot: object}
