@@ -509,7 +509,8 @@ class _Reader:
         if not isinstance(value, LocDict):
             self.err(loc, f"expected a node (a mapping like 'shot: action' or a name like 'reset'), got a {_kind(value)}")
             return None
-        types = [k for k in value if k in NODE_TYPES]
+        # a subtree call's parameters may share names with node types (hold, wait ...)
+        types = ["subtree"] if "subtree" in value else [k for k in value if k in NODE_TYPES]
         if not types:
             others = [k for k in value if k != "name"]
             if not others:
