@@ -95,6 +95,8 @@ class SessionResult:
     events: list[dict]
     completed: bool
     exceptions: int = 0
+    #: the small topics kept in memory for the metrics ({topic: [message, ...]})
+    records: dict = field(default_factory=dict)
 
 
 def _fov_deg(zoom: float) -> float:
@@ -384,6 +386,10 @@ class Session:
             self._batch_q, self._batch_dq = [], []
 
     def _control_step(self, i: int, t: float) -> None:
+        if self._backend_failed:
+            if i % 10 == 0:
+                self._resync(t)
+            return
         out = self.smoother.update()
         q, dq = out.q, out.dq
         if not gate_passes(self.gate, q, dq):
@@ -402,18 +408,52 @@ class Session:
         self._last_sent = q
         try:
             self.backend.command(q, dq)
-            if self._backend_ok_since is None:
-                self._backend_ok_since = t
         except Exception as err:
+            self._backend_failed = True
             self._backend_ok_since = None
             self._fault(t, "backend", err)
             self._stop(t, "backend", f"{type(err).__name__}: {err}")
             recover = getattr(self.backend, "recover", None)
-            if recover is not None:
+            if callable(recover):
                 try:
                     recover()
                 except Exception as err2:
                     self._fault(t, "backend.recover", err2)
+
+    def _resync(self, t: float) -> None:
+        """After a backend failure: once it answers, restart the stream from where the arm really is.
+
+        The arm (or its own reflex) stopped while we could not command it, so the smoother is
+        rebuilt at rest at the measured position; the limit monitor's history restarts there.
+        """
+        from ..robot.smoother import JointSmoother
+
+        try:
+            st = self.backend.state()
+            q = np.asarray(st.q, float)
+            zero = np.zeros_like(q)
+            if not gate_passes(self.gate, q, zero):
+                return
+            self.backend.command(q, zero)
+        except Exception as err:
+            self._fault(t, "backend", err)
+            return
+        target_q, target_dq = self.smoother.target
+        sm = JointSmoother(self.kin.limits, q, dt=DT)
+        sm.set_target(target_q, target_dq)
+        sm.stop()
+        self.smoother = sm
+        self._flush_batch()
+        self.limit_monitor.reset()
+        self._batch_q.append(q)
+        self._batch_dq.append(zero)
+        self.limit_monitor.observe_batch([q])
+        self._batch_q, self._batch_dq = [], []
+        self._last_sent = q
+        self._cam_prev = None
+        self._backend_failed = False
+        self._backend_ok_since = t
+        self._event(t, "recover", "backend answers again: stream restarted at the measured position")
 
     def _frame(self, t: float, index: int) -> None:
         if not (self.recorder or self.render_worker or self.monitor is not None):
@@ -605,6 +645,8 @@ class Session:
         self._cam_prev = None
         self._last_sent = self.q0.copy()
         self._backend_ok_since = 0.0
+        self._backend_failed = False
+        self.t_now = 0.0
         self._dropped_joints = 0
         self._zoom = 1.0
         self._paused = False
@@ -630,7 +672,7 @@ class Session:
         i = 0
         try:
             while (n_steps is None or i < n_steps) and not self._interrupted:
-                t = i * DT
+                t = self.t_now = i * DT
                 if i == next_dir:
                     if self.monitor is not None:
                         self._controls(t)
@@ -670,7 +712,8 @@ class Session:
             if self._interrupted:
                 self._event(t_end, "interrupted", "session interrupted; outputs cover what ran")
             self._finish(t_end, wall, outputs, started)
-        return SessionResult(self.out, self.metrics, outputs, list(self.events), completed, self.exceptions)
+        return SessionResult(self.out, self.metrics, outputs, list(self.events), completed, self.exceptions,
+                             self.records)
 
     def _on_term(self, signum, frame) -> None:
         self._interrupted = True
@@ -752,7 +795,9 @@ def make_backend(name: str, cfg: SessionConfig):
     if name == "pybullet":
         from ..robot.pybullet_backend import PyBulletBackend
 
-        return PyBulletBackend(render_size=tuple(cfg.size))
+        # with the render worker (or no video) this instance never draws: no GL context needed
+        draws = cfg.video and cfg.render_process is False
+        return PyBulletBackend(render_size=tuple(cfg.size), egl=draws)
     if name == "franka":
         try:
             from ..robot.franky_backend import FrankyBackend

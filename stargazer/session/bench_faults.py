@@ -1,0 +1,119 @@
+"""``stargazer bench faults``: each injected fault on a short take, and what it did to the take.
+
+For every case of :func:`~stargazer.session.faults.fault_cases` (sensor dropouts of 0.1-5 s,
+NaN and out-of-range joints, reordered and duplicated packets, a solver failing N cycles, a
+planner raising or returning NaN, a backend raising, a director raising) it runs the same
+scenario with the real stages, one of them wrapped, and reports limit violations (1 kHz),
+exceptions escaping the session (must be 0), exceptions caught, arm stops, and whether the
+take went on after the fault.  The clean take is the first row, for comparison::
+
+    stargazer bench faults                    # smoke scenario, table on stdout
+    stargazer bench faults --json faults.json --only dropout
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+import traceback
+from pathlib import Path
+
+
+def run_case(case, scenario: str = "smoke", duration: float | None = None, seed: int = 0, out=None,
+             tree: str = "trees/stargazer.yaml") -> dict:
+    """One take with ``case`` injected (``case=None``: the clean take); returns its row."""
+    from .cli_run import resolve_tree
+    from .session import SessionConfig, build_session
+    from .sources import ScenarioSource
+
+    tmp = None
+    if out is None:
+        tmp = tempfile.TemporaryDirectory(prefix="stargazer-fault-")
+        out = tmp.name
+    cfg = SessionConfig(tree=str(resolve_tree(tree)), out=Path(out), video=False, timeline=False, progress=False,
+                        scenario_name=scenario, duration=duration, seed=seed)
+    source = ScenarioSource(scenario, seed=seed)
+    if case is not None and case.stage == "source":
+        source = case.make(source)
+    session = build_session(cfg, source=source)
+    if case is not None and case.stage == "planner":
+        session.planner = case.make(session.planner)
+    elif case is not None and case.stage == "backend":
+        session.backend = case.make(session.backend)
+        session.backend.clock = lambda: session.t_now
+    elif case is not None and case.stage == "director":
+        session.director = case.make(session.director)
+    escaped, error = 0, None
+    t0 = time.perf_counter()
+    result = None
+    try:
+        result = session.run()
+    except Exception as err:  # what the fault must never do
+        escaped, error = 1, "".join(traceback.format_exception_only(type(err), err)).strip()
+    wall = time.perf_counter() - t0
+    row = {"fault": case.name if case is not None else "none (clean take)", "exceptions_escaped": escaped,
+           "error": error, "wall_s": round(wall, 2)}
+    if result is not None:
+        m = result.metrics
+        after = case.after if case is not None else 0.0
+        planner = session.records["/planner"]
+        ok_after = sum(1 for p in planner if p["t"] > after + 0.5 and p["status"] == "ok")
+        shots_after = sum(1 for c in session.records["/cues"] if c["t"] > after + 0.5)
+        row.update({
+            "limit_violations": sum(m["limits"].values()),
+            "limits": m["limits"],
+            "exceptions_caught": m.get("exceptions_caught", 0),
+            "recoveries": m["recoveries"],
+            "recoveries_by_reason": m["recoveries_by_reason"],
+            "gate_blocked": m.get("gate_blocked", 0),
+            "dropped_joints": m.get("dropped_joints", 0),
+            "agreement": m.get("agreement"),
+            "take_continued": bool(result.completed and not m.get("arm_stopped_at_end")
+                                   and ok_after > 0 and shots_after > 0),
+        })
+    else:
+        row.update({"limit_violations": None, "take_continued": False})
+    if tmp is not None:
+        tmp.cleanup()
+    return row
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenario", default="smoke", help="scenario to inject faults into (default smoke)")
+    parser.add_argument("--duration", type=float, default=None, help="seconds of each take (default: the scenario's)")
+    parser.add_argument("--at", type=float, default=3.0, help="session time the faults start (default 3 s)")
+    parser.add_argument("--only", help="run only the cases whose name contains this text")
+    parser.add_argument("--tree", default="trees/stargazer.yaml")
+
+
+def run(args) -> int:
+    from .faults import fault_cases
+
+    cases = [None] + [c for c in fault_cases(args.at) if not args.only or args.only in c.name]
+    rows = []
+    head = f"{'fault':28s}{'violations':>11s}{'escaped':>9s}{'caught':>8s}{'stops':>7s}{'continued':>11s}{'agreement':>11s}"
+    print(f"stargazer bench faults: scenario {args.scenario}, faults from t = {args.at:g} s", flush=True)
+    print(head)
+    print("-" * len(head))
+    for case in cases:
+        row = run_case(case, scenario=args.scenario, duration=args.duration, tree=args.tree)
+        rows.append(row)
+        agree = row.get("agreement")
+        print(f"{row['fault']:28s}{_s(row.get('limit_violations')):>11s}{row['exceptions_escaped']:>9d}"
+              f"{_s(row.get('exceptions_caught')):>8s}{_s(row.get('recoveries')):>7s}"
+              f"{'yes' if row['take_continued'] else 'NO':>11s}{'n/a' if agree is None else f'{agree:.3f}':>11s}",
+              flush=True)
+        if row.get("error"):
+            print(f"    escaped: {row['error']}", file=sys.stderr)
+    bad = [r for r in rows if r["exceptions_escaped"] or r.get("limit_violations") or not r["take_continued"]]
+    print(f"\n{len(rows) - len(bad)}/{len(rows)} takes with zero violations, no escaped exception, and the take going on")
+    if getattr(args, "json", None):
+        Path(args.json).write_text(json.dumps({"scenario": args.scenario, "at": args.at, "rows": rows}, indent=2) + "\n")
+    return 0 if not bad else 1
+
+
+def _s(v) -> str:
+    return "n/a" if v is None else str(v)

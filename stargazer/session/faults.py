@@ -1,0 +1,210 @@
+"""Fault injection: wrappers around a session's real stages that misbehave on schedule.
+
+Each wrapper passes everything through except the fault, so a faulty take differs from a
+clean one only where the fault is::
+
+    src = Dropout(ScenarioSource("smoke"), start=4.0, length=2.0)        # no frames for 2 s
+    src = Corrupt(ScenarioSource("smoke"), start=3.0, length=3.0, kind="nan")
+    src = Shuffle(ScenarioSource("smoke"), start=2.0, length=5.0, seed=1)  # reorder + duplicate
+    planner = FailingPlanner(CameraPlanner(), start=40, n=15, mode="fail")  # or "raise"
+    backend = FailingBackend(PyBulletBackend(), t0=4.0, length=0.3, clock=lambda: session.t_now)
+    director = FailingDirector(director, start=90, n=20)
+
+:data:`FAULTS` lists the fault cases the benchmark and the tests run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import random
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..robot.backend import BackendError
+
+
+class _Wrap:
+    def __init__(self, inner):
+        self.inner = inner
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+
+class Dropout(_Wrap):
+    """The sensors deliver nothing from ``start`` for ``length`` seconds."""
+
+    def __init__(self, inner, start: float, length: float):
+        super().__init__(inner)
+        self.t0, self.length = float(start), float(length)
+        self.dropped = 0
+
+    def poll(self, t):
+        frames = self.inner.poll(t)
+        keep = [f for f in frames if not (self.t0 <= f.t < self.t0 + self.length)]
+        self.dropped += len(frames) - len(keep)
+        return keep
+
+
+class Corrupt(_Wrap):
+    """Frames in the window carry NaN (``kind="nan"``) or far out-of-range (``"range"``) joints."""
+
+    def __init__(self, inner, start: float, length: float, kind: str = "nan", every: int = 1, seed: int = 0):
+        super().__init__(inner)
+        self.t0, self.length, self.kind, self.every = float(start), float(length), kind, int(every)
+        self._rng = random.Random(seed)
+        self._n = 0
+        self.corrupted = 0
+
+    def _bad(self, v):
+        if self.kind == "nan":
+            return np.array([np.nan, v[1], np.inf])
+        return np.asarray(v, float) * 1e4
+
+    def poll(self, t):
+        out = []
+        for f in self.inner.poll(t):
+            if self.t0 <= f.t < self.t0 + self.length:
+                self._n += 1
+                if self._n % self.every == 0:
+                    names = sorted(f.joints)
+                    hit = set(self._rng.sample(names, k=max(1, len(names) // 3))) if names else set()
+                    joints = {k: (self._bad(v) if k in hit else v) for k, v in f.joints.items()}
+                    f = dataclasses.replace(f, joints=joints)
+                    self.corrupted += 1
+            out.append(f)
+        return out
+
+
+class Shuffle(_Wrap):
+    """Packets in the window arrive out of order (held back a frame or two) and duplicated."""
+
+    def __init__(self, inner, start: float, length: float, p_reorder: float = 0.3, p_duplicate: float = 0.2,
+                 seed: int = 0):
+        super().__init__(inner)
+        self.t0, self.length = float(start), float(length)
+        self.p_reorder, self.p_duplicate = p_reorder, p_duplicate
+        self._rng = random.Random(seed)
+        self._held: list = []
+        self.reordered = self.duplicated = 0
+
+    def poll(self, t):
+        frames = list(self.inner.poll(t))
+        out = []
+        released, self._held = self._held, []
+        for f in frames:
+            inside = self.t0 <= f.t < self.t0 + self.length
+            if inside and self._rng.random() < self.p_reorder:
+                self._held.append(f)  # arrives after the next ones
+                self.reordered += 1
+                continue
+            out.append(f)
+            if inside and self._rng.random() < self.p_duplicate:
+                out.append(f)
+                self.duplicated += 1
+        return out + released
+
+
+class FailingPlanner(_Wrap):
+    """From planner cycle ``start``, ``n`` consecutive cycles fail.
+
+    ``mode="fail"``: the real solver fails as on a timeout (``CameraPlanner.fail_next``), so the
+    planner's own fallback runs; ``"raise"``: ``update`` raises; ``"nan"``: it returns NaN joints.
+    """
+
+    def __init__(self, inner, start: int, n: int, mode: str = "fail"):
+        super().__init__(inner)
+        self.first, self.n, self.mode = int(start), int(n), mode
+        self.cycle = 0
+        self.injected = 0
+
+    def update(self, inp):
+        k = self.cycle
+        self.cycle += 1
+        if self.first <= k < self.first + self.n:
+            self.injected += 1
+            if self.mode == "raise":
+                raise RuntimeError("injected planner exception")
+            if self.mode == "fail" and hasattr(self.inner, "fail_next"):
+                self.inner.fail_next(1)
+            elif self.mode == "nan":
+                res = self.inner.update(inp)
+                return dataclasses.replace(res, q=np.full_like(res.q, np.nan), status="ok")
+        return self.inner.update(inp)
+
+
+class FailingBackend(_Wrap):
+    """``command`` (and ``state``) raise :class:`BackendError` from ``t0`` for ``length`` seconds.
+
+    ``clock()`` gives the session time (e.g. ``lambda: session.t_now``).
+    """
+
+    def __init__(self, inner, t0: float, length: float, clock=None):
+        super().__init__(inner)
+        self.t0, self.length = float(t0), float(length)
+        self.clock = clock
+        self.raised = 0
+
+    def _down(self) -> bool:
+        t = self.clock() if self.clock is not None else 0.0
+        return self.t0 <= t < self.t0 + self.length
+
+    def command(self, q, dq):
+        if self._down():
+            self.raised += 1
+            raise BackendError("injected: connection to the robot lost")
+        return self.inner.command(q, dq)
+
+    def state(self):
+        if self._down():
+            raise BackendError("injected: connection to the robot lost")
+        return self.inner.state()
+
+
+class FailingDirector(_Wrap):
+    """``tick`` raises for ``n`` ticks from tick number ``start``."""
+
+    def __init__(self, inner, start: int, n: int):
+        super().__init__(inner)
+        self.first, self.n = int(start), int(n)
+        self.ticks = 0
+
+    def tick(self, cues, feedback=None):
+        k = self.ticks
+        self.ticks += 1
+        if self.first <= k < self.first + self.n:
+            raise RuntimeError("injected director exception")
+        return self.inner.tick(cues, feedback)
+
+
+@dataclass(frozen=True)
+class FaultCase:
+    name: str
+    #: which stage is wrapped: "source" | "planner" | "backend" | "director"
+    stage: str
+    make: object  # callable(inner) -> wrapped
+    #: session time (s) after which the take must have gone on (shots decided, arm moving)
+    after: float
+
+
+def fault_cases(t0: float = 3.0) -> list[FaultCase]:
+    """The fault cases of ``stargazer bench faults`` and the tests, starting at ``t0`` seconds."""
+    def cyc(t):  # planner cycles (0.1 s)
+        return int(round(t / 0.1))
+
+    return [
+        FaultCase("dropout 0.1 s", "source", lambda s: Dropout(s, t0, 0.1), t0 + 0.1),
+        FaultCase("dropout 1 s", "source", lambda s: Dropout(s, t0, 1.0), t0 + 1.0),
+        FaultCase("dropout 5 s", "source", lambda s: Dropout(s, t0, 5.0), t0 + 5.0),
+        FaultCase("NaN joints", "source", lambda s: Corrupt(s, t0, 3.0, "nan"), t0 + 3.0),
+        FaultCase("out-of-range joints", "source", lambda s: Corrupt(s, t0, 3.0, "range"), t0 + 3.0),
+        FaultCase("reorder + duplicate", "source", lambda s: Shuffle(s, t0, 4.0, seed=1), t0 + 4.0),
+        FaultCase("solver fails 3 cycles", "planner", lambda p: FailingPlanner(p, cyc(t0), 3, "fail"), t0 + 0.3),
+        FaultCase("solver fails 20 cycles", "planner", lambda p: FailingPlanner(p, cyc(t0), 20, "fail"), t0 + 2.0),
+        FaultCase("planner raises 5 cycles", "planner", lambda p: FailingPlanner(p, cyc(t0), 5, "raise"), t0 + 0.5),
+        FaultCase("planner returns NaN", "planner", lambda p: FailingPlanner(p, cyc(t0), 5, "nan"), t0 + 0.5),
+        FaultCase("backend raises 0.3 s", "backend", lambda b: FailingBackend(b, t0, 0.3), t0 + 0.3),
+        FaultCase("backend raises 2 s", "backend", lambda b: FailingBackend(b, t0, 2.0), t0 + 2.0),
+        FaultCase("director raises 1 s", "director", lambda d: FailingDirector(d, int(t0 * 30), 30), t0 + 1.0),
+    ]
