@@ -37,6 +37,8 @@ from ..yamlsrc import LocDict, LocList, load_yaml
 from .context import PlannerFeedback
 from .language import parse_duration
 
+#: points present only while a hand points (unless a span gives them)
+POINTING_POINTS = ("pointing_focus", "pointing_tip")
 EVENT_LENGTH = 0.3  # s an 'at:' event stays on (like the detectors' event flags)
 
 DEFAULT_POINTS = {
@@ -92,7 +94,9 @@ class CueScript:
         flags = {f: True for f in self.always}
         points = dict(self.points)
         values = dict(self.values)
+        explicit: set[str] = set()
         for s in self._active(t):
+            explicit.update(s.points)
             for f in s.flags:
                 flags[f] = True
             points.update(s.points)
@@ -101,6 +105,11 @@ class CueScript:
                 points.pop(h, None)
         if "point_left" in flags or "point_right" in flags:
             flags.setdefault("point", True)
+        if not flags.get("point"):
+            # like the detectors: no pointing focus unless a hand points
+            for name in POINTING_POINTS:
+                if name not in explicit:
+                    points.pop(name, None)
         if flags.get("point_left") and flags.get("point_right"):
             flags.setdefault("two_hand_point", True)
         if "raise_hand_left" in flags or "raise_hand_right" in flags:
