@@ -64,13 +64,18 @@ class Pointing:
 
     def update(self, state: InstructorState) -> dict[str, bool]:
         out = {}
+        lms = {s: valid_landmarks(state.landmarks.get(s)) for s in SIDES}
+        seen = [s for s in SIDES if lms[s] is not None]
+        confs = {}
+        if seen:  # one batched classifier call for both hands
+            cs = self._classifier().confidence_batch(np.stack([lms[s] for s in seen]))
+            confs = {s: float(c) for s, c in zip(seen, np.ravel(cs))}
         for side in SIDES:
             f = self.filters[side]
             conf = None
-            lm = valid_landmarks(state.landmarks.get(side))
-            if lm is not None:
-                c = self._classifier().confidence(lm)
-                conf = float(c) if np.isfinite(c) else None
+            if side in confs:
+                c = confs[side]
+                conf = c if np.isfinite(c) else None
             elif side in state.pointing:
                 c = float(state.pointing[side])
                 conf = c if np.isfinite(c) and 0.0 <= c <= 1.0 else None
@@ -99,8 +104,19 @@ class Sweep:
     """A pointing fingertip moving fast and straight in the ground plane (truck cue)."""
 
     def __init__(self, window_s: float, min_speed: float, min_straightness: float, release_speed: float,
-                 release_s: float):
+                 release_s: float, settle_s: float = 0.35, max_along: float = 0.7, max_vertical: float = 0.5):
         self.window_s, self.min_speed, self.min_straightness = window_s, min_speed, min_straightness
+        #: the hand must have pointed this long (its approach is not a sweep)
+        self.settle_s = settle_s
+        #: |cos| between trace and finger direction above this = moving along the finger
+        #: (reaching in or pulling back), not sweeping across
+        self.max_along = max_along
+        #: vertical / horizontal displacement above this is not a horizontal sweep
+        self.max_vertical = max_vertical
+        self._since: dict[str, float | None] = {s: None for s in SIDES}
+        #: finger direction locked when the pointing hand first held still: only a held point
+        #: can start a sweep, so reaching in is never one
+        self._settled: dict[str, np.ndarray | None] = {s: None for s in SIDES}
         self.release_speed, self.release_s = release_speed, release_s
         self._trace = {s: deque() for s in SIDES}
         self.active = {s: False for s in SIDES}
@@ -108,20 +124,26 @@ class Sweep:
         self.speed = {s: 0.0 for s in SIDES}
         self.direction: dict[str, np.ndarray | None] = {s: None for s in SIDES}
 
-    def update(self, t: float, side: str, pointing: bool, tip: np.ndarray | None) -> bool:
+    def update(self, t: float, side: str, pointing: bool, tip: np.ndarray | None,
+               wrist: np.ndarray | None = None, can_start: bool = True) -> bool:
         tr = self._trace[side]
         if not pointing or tip is None:
             tr.clear()
             self.active[side] = False
+            self._since[side] = None
+            self._settled[side] = None
             self.speed[side], self.direction[side] = 0.0, None
             return False
-        tr.append((t, np.asarray(tip[:2], float)))
+        if self._since[side] is None:
+            self._since[side] = t
+        tr.append((t, np.asarray(tip, float)))
         while tr and tr[0][0] < t - self.window_s:
             tr.popleft()
         span = tr[-1][0] - tr[0][0] if len(tr) > 1 else 0.0
         if span < 0.6 * self.window_s:
             return self.active[side]
-        P = np.array([p for _, p in tr])
+        P3 = np.array([p for _, p in tr])
+        P = P3[:, :2]
         # straightness on a decimated, locally averaged trace: sensor jitter is not path
         idx = np.linspace(0, len(P) - 1, min(6, len(P))).round().astype(int)
         Q = np.array([P[max(0, i - 1):i + 2].mean(axis=0) for i in idx])
@@ -132,8 +154,26 @@ class Sweep:
         straight = float(np.linalg.norm(net)) / path if path > 1e-9 else 0.0
         self.speed[side] = speed
         self.direction[side] = net / np.linalg.norm(net) if np.linalg.norm(net) > 1e-6 else None
+        if self._settled[side] is None:
+            recent = [p for tt, p in tr if tt >= t - 0.3]
+            if len(recent) >= 6 and t - self._since[side] >= self.settle_s:
+                a = np.mean(recent[:3], axis=0)[:2]
+                b = np.mean(recent[-3:], axis=0)[:2]
+                if float(np.linalg.norm(b - a)) < 0.3 * self.release_speed:
+                    finger = np.zeros(2) if wrist is None else np.asarray(tip[:2], float) - np.asarray(wrist[:2], float)
+                    fn = float(np.linalg.norm(finger))
+                    self._settled[side] = finger / fn if fn > 1e-3 else np.zeros(2)
+                    while len(tr) > 3:  # the trace of a sweep starts at the held point
+                        tr.popleft()
+            return self.active[side]
         if not self.active[side]:
-            if speed >= self.min_speed and straight >= self.min_straightness:
+            finger = self._settled[side]
+            ok = can_start and finger is not None and speed >= self.min_speed and straight >= self.min_straightness
+            netn = float(np.linalg.norm(net))
+            if ok and netn > 1e-6:
+                dz = abs(float(P3[idx[-1], 2] - P3[idx[0], 2]))
+                ok = dz <= self.max_vertical * netn and abs(float(np.dot(finger, net / netn))) <= self.max_along
+            if ok:
                 self.active[side], self._slow_since[side] = True, None
         else:
             if speed < self.release_speed:

@@ -44,7 +44,8 @@ class CueDetector:
                                  p.pointing.on_frames, p.pointing.off_frames, p.pointing.hold_missing_s)
         self.raise_hand = RaiseHand(p.raise_hand.margin, p.raise_hand.release_margin, p.raise_hand.min_frames)
         self.sweep = Sweep(p.sweep.window_s, p.sweep.min_speed, p.sweep.min_straightness,
-                           p.sweep.release_speed, p.sweep.release_s)
+                           p.sweep.release_speed, p.sweep.release_s, p.sweep.settle_s, p.sweep.max_along,
+                           p.sweep.max_vertical)
         self.hidden = HiddenHand(p.hidden.behind, p.hidden.missing_s, p.hidden.near_plane,
                                  p.hidden.debounce_s, p.hidden.min_on_s)
         self.facing = Facing(p.facing.angle_deg, p.facing.release_deg, p.facing.debounce_s, p.facing.camera)
@@ -144,7 +145,10 @@ class CueDetector:
                     f = pointing_focus(tips[side], wrists[side], p.pointing.focus_distance)
                     if f is not None:
                         points["pointing_focus"] = f
-        sweeping = {s: self.sweep.update(t, s, pointing[s], tips[s]) for s in SIDES}
+        # a sweep starts only on frames the classifier itself calls pointing (not on the filter's
+        # hold while a hand relaxes out of the pose and pulls back)
+        firm = {s: (self.pointing.confidence[s] or 0.0) >= p.pointing.threshold for s in SIDES}
+        sweeping = {s: self.sweep.update(t, s, pointing[s], tips[s], wrists[s], can_start=firm[s]) for s in SIDES}
         flags["sweep"] = sweeping["left"] or sweeping["right"]
         sweep_side = next((s for s in active if sweeping[s]), active[0] if active else None)
         if sweep_side is not None:

@@ -32,6 +32,9 @@ sweep:
   min_straightness: 0.8    # net displacement / path length
   release_speed: 0.07      # below this for release_s the sweep ends
   release_s: 0.3
+  settle_s: 0.35           # the hand must point this long first (its approach is no sweep)
+  max_along: 0.7           # |cos| trace vs finger direction above this = reaching in/out, no sweep
+  max_vertical: 0.5        # vertical / horizontal displacement above this = not horizontal
 
 hidden:
   behind: 0.04             # hand this far behind the chest plane

@@ -19,6 +19,7 @@ DIP, tip; 9-12 middle; 13-16 ring; 17-20 pinky.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -76,8 +77,12 @@ POSES: dict[str, HandPose] = {
 
 def _unit(v) -> np.ndarray:
     v = np.asarray(v, float)
-    n = np.linalg.norm(v)
+    n = float(np.sqrt(v @ v))
     return v / n if n > 1e-12 else v
+
+
+def _cross(a, b) -> np.ndarray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def hand_local(pose: HandPose) -> np.ndarray:
@@ -91,13 +96,11 @@ def hand_local(pose: HandPose) -> np.ndarray:
         out[base] = p
         # abduction fans the fingers about the middle finger
         yaw = pose.spread * (1.5 - k) * 0.8
-        d_plane = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-        theta = 0.0
-        for j in range(3):
-            theta += _FLEX[j] * c[finger]
-            d = np.cos(theta) * d_plane + np.sin(theta) * np.array([0.0, 0.0, 1.0])
-            p = p + _PHALANX[finger][j] * d
-            out[base + 1 + j] = p
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        theta = np.cumsum(_FLEX * c[finger])
+        ct, st = np.cos(theta), np.sin(theta)
+        steps = np.column_stack([ct * cy, ct * sy, st]) * np.asarray(_PHALANX[finger])[:, None]
+        out[base + 1:base + 4] = p + np.cumsum(steps, axis=0)
     # thumb: swings from out-sideways (curl 0) across the palm (curl 1)
     ct = c["thumb"]
     out[1] = _THUMB_CMC
@@ -117,8 +120,8 @@ def hand_frame(side: str, forward, palm) -> np.ndarray:
     u = _unit(forward)
     n = _unit(np.asarray(palm, float) - np.dot(palm, u) * u)
     if np.linalg.norm(n) < 1e-9:  # palm parallel to forward: pick any perpendicular
-        n = _unit(np.cross(u, [0.0, 1.0, 0.0]) if abs(u[1]) < 0.9 else np.cross(u, [1.0, 0.0, 0.0]))
-    v = np.cross(u, n) if side == "right" else np.cross(n, u)
+        n = _unit(_cross(u, [0.0, 1.0, 0.0]) if abs(u[1]) < 0.9 else _cross(u, [1.0, 0.0, 0.0]))
+    v = _cross(u, n) if side == "right" else _cross(n, u)
     return np.column_stack([u, v, n])
 
 
@@ -138,7 +141,7 @@ def aim_hand(pose: HandPose, side: str, tip_target, direction, palm, finger: str
     tip_local = hand_local(pose)[TIPS[finger]]
     tip_dir = _unit(R @ tip_local)
     # small rotation taking the current wrist->tip direction onto d
-    axis = np.cross(tip_dir, d)
+    axis = _cross(tip_dir, d)
     s, cth = np.linalg.norm(axis), float(np.dot(tip_dir, d))
     if s > 1e-9:
         k = axis / s
@@ -188,7 +191,7 @@ class Webcam:
         """3x3 camera-to-world rotation (columns: camera x, y, z in the world)."""
         z = _unit(np.subtract(self.look_at, self.position))
         y = _unit(np.asarray(self.down_hint, float) - np.dot(self.down_hint, z) * z)
-        x = np.cross(y, z)
+        x = _cross(y, z)
         return np.column_stack([x, y, z])
 
     @property

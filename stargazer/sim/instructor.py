@@ -36,7 +36,7 @@ _BODY = {
 
 def _unit(v):
     v = np.asarray(v, float)
-    n = np.linalg.norm(v)
+    n = float(np.sqrt(v @ v))
     return v / n if n > 1e-12 else v
 
 

@@ -354,8 +354,8 @@ def _action(entry, loc, problems, props, cursor) -> Action | None:
                 ok = False
             args[name] = v
         else:
-            if isinstance(v, bool) or not isinstance(v, typ) or not np.isfinite(v) or v < 0:
-                problems.add(vloc, f"'{name}' must be a non-negative number, got {v!r}")
+            if isinstance(v, bool) or not isinstance(v, typ) or not np.isfinite(v) or (v < 0 and name != "yaw"):
+                problems.add(vloc, f"'{name}' must be a {'' if name == 'yaw' else 'non-negative '}number, got {v!r}")
                 ok = False
             elif name in ("duration", "speed") and v == 0 and kind not in ("say",):
                 problems.add(vloc, f"'{name}' must be positive")
@@ -373,8 +373,9 @@ def _action(entry, loc, problems, props, cursor) -> Action | None:
         if name == "intent" and isinstance(v, str) and v not in INTENTS:
             problems.add(vloc, f"unknown intent '{v}'{did_you_mean(v, INTENTS)}; intents: {', '.join(INTENTS)}")
             ok = False
-    if "turn" == kind and ok and abs(args["yaw"]) > 90:
-        pass
+    if kind == "turn" and ok and abs(args["yaw"]) > 60:
+        problems.add(entry.value_loc("yaw"), "'yaw' beyond +-60 degrees turns the instructor away from the bench")
+        ok = False
     expect = entry.get("expect")
     if expect is not None and expect not in SHOT_KINDS:
         problems.add(entry.value_loc("expect"), f"unknown shot kind '{expect}'{did_you_mean(str(expect), SHOT_KINDS)}")

@@ -1,0 +1,91 @@
+# The paper's training task: a short Lego assembly tutorial that uses every cue at least once.
+name: lego
+description: Build a small Lego car - greet, show the parts, assemble, closer look, top view, orbit, goodbye.
+seed: 11
+props:
+  baseplate: [1.32, 0.00, 0.01]
+  wheels: [1.22, -0.32, 0.02]
+  bricks: [1.20, 0.30, 0.02]
+  roof: [1.18, 0.10, 0.02]
+  car: [1.30, 0.00, 0.05]
+timeline:
+  - do: raise_hand
+    hand: right
+    duration: 3.5
+  - do: say
+    text: Hi everyone, today we are going to build a little Lego car together
+  - do: idle
+    duration: 4.0
+  - do: point
+    hand: right
+    target: bricks
+    duration: 3.5
+  - do: say
+    text: These are the bricks for the body and here are the wheels
+  - do: point
+    hand: left
+    target: wheels
+    duration: 3.5
+  - do: work
+    region: baseplate
+    duration: 14.0
+  - do: say
+    text: If you look closer you can see the axle clicks into the groove
+    intent: tight
+  - do: work
+    region: baseplate
+    radius: 0.08
+    duration: 12.0
+    pose: pinch
+  - do: hide_hand
+    hand: left
+  - do: sweep
+    hand: right
+    from: [1.22, 0.25, 0.03]
+    to: [1.22, -0.25, 0.03]
+    duration: 2.0
+  - do: work
+    region: baseplate
+    duration: 12.0
+  - do: say
+    text: Let's look from the top to see how the roof lines up with the body
+    intent: high
+  - do: work
+    region: car
+    duration: 12.0
+  - do: hide_hand
+    hand: right
+  - do: turn
+    yaw: 20
+    duration: 1.2
+  - do: work
+    region: car
+    duration: 8.0
+  - do: turn
+    yaw: 0
+    duration: 1.2
+  - do: present_two_hands
+    target: car
+    duration: 10.0
+  - do: work
+    region: car
+    duration: 6.0
+  - do: walk_to
+    position: [1.75, 0.25]
+  - do: work
+    region: [1.28, 0.22, 0.03]
+    duration: 6.0
+  - do: walk_to
+    position: [1.75, 0.0]
+  - do: look_at_camera
+    duration: 3.0
+  - do: work
+    region: car
+    duration: 6.0
+  - do: raise_hand
+    hand: left
+    duration: 3.5
+  - do: say
+    text: And that's our finished car, thanks for building along with me
+  - do: idle
+    duration: 4.0
