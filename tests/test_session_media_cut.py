@@ -43,6 +43,15 @@ def test_thresholds_change_the_cuts(kin):
     assert not lost.settled and lost.t1 - lost.t0 == pytest.approx(2.0)
 
 
+def test_the_real_cameras_framing_error_wins(kin):
+    rec, _ = synthetic_session()
+    for m in rec["/planner"]:  # the plan frames well, the real camera does not (object shot)
+        m["framing_error_actual"] = 0.3 if 3.0 <= m["t"] < 6.0 else m["framing_error"]
+    tr = {x.to_shot: x for x in transitions(rec, CutParams(max_cut=2.5), kin=kin)}
+    assert not tr["point"].settled and tr["point"].t1 == pytest.approx(5.5)
+    assert tr["follow_hands"].settled
+
+
 def test_merge_and_complement():
     p = CutParams(min_cut=0.2, merge_gap=0.5)
     assert merge([(5.0, 5.1), (1.0, 2.0), (2.3, 3.0), (4.0, 4.5)], p) == [(1.0, 3.0), (4.0, 4.5)]

@@ -80,11 +80,13 @@ def synthetic_session(duration: float = 13.0, fps: float = 30.0):
         flags = {"point_right": 3.0 <= t < 5.0, "raise_hand": 8.2 <= t < 9.0, "two_hand_point": 5.8 <= t < 6.5,
                  "speech_tight": 10.8 <= t < 11.1}
         rec["/cues"].append({"t": t, "flags": flags, "points": {}, "values": {}})
+    q = list(NEUTRAL)
     for i in range(int(round(duration * 100)) + 1):
         t = round(i * 0.01, 6)
         t0, *_rest, move_s = seg(t)
         dq = [0.5 if t - t0 < move_s - 1e-9 else 0.0] + [0.0] * 6
-        rec["/robot/state"].append({"t": t, "q": NEUTRAL, "dq": dq})
+        rec["/robot/state"].append({"t": t, "q": list(q), "dq": dq})
+        q[0] += 0.01 * dq[0]  # joint 1 turns at dq until the next sample
     for i in range(int(round(duration * fps))):
         rec["/camera/frame"].append({"t": i / fps, "index": i, "zoom": 1.0})
     return rec, expected_cuts

@@ -5,11 +5,14 @@ transitions from tracking one subject to another ... based on the robots' state 
 A **transition** starts when the director changes the shot (name, kind, framing or angle on
 ``/director/shot``) and ends when the camera has **settled**: for ``hold`` seconds
 
-* the planner's framing error (``/planner`` ``framing_error``, fraction of the frame width)
-  is at most ``framing_tol``, and
-* the camera is still: its linear speed is at most ``linear_speed_tol`` m/s and its angular
-  speed at most ``angular_speed_tol`` rad/s (computed from ``/robot/state`` ``q, dq`` through
-  the camera Jacobian).  Orbit and truck shots move on purpose, so only the framing counts.
+* the framing error of the real camera (``/planner`` ``framing_error_actual``, else the
+  plan's ``framing_error``; fraction of the frame width) is at most ``framing_tol``
+  (0.05, the settle tolerance of the metrics), and
+* the camera has calmed down: its speed is at most ``linear_speed_tol`` (0.10 m/s) and its
+  turn rate at most ``angular_speed_tol`` (0.25 rad/s), from the camera poses of consecutive
+  ``/robot/state`` samples.  A camera following the hands keeps moving slowly; a transition
+  moves it at 0.3-0.6 m/s and about 1 rad/s.  Orbit and truck shots move on purpose, so for
+  them only the framing counts.
 
 A transition that has not settled after ``max_cut`` seconds (or when the next shot change
 comes) is cut up to there.  Cuts shorter than ``min_cut`` are dropped; cuts less than
@@ -42,9 +45,9 @@ from .tracks import SessionTracks, _shot_value
 class CutParams:
     """Thresholds that decide when a transition is over (all documented in the module)."""
 
-    framing_tol: float = 0.05         # framing error, fraction of frame width
-    linear_speed_tol: float = 0.05    # camera speed, m/s
-    angular_speed_tol: float = 0.20   # camera angular speed, rad/s (about 11 deg/s)
+    framing_tol: float = 0.05         # framing error, fraction of frame width (= metrics' settle tolerance)
+    linear_speed_tol: float = 0.10    # camera speed, m/s (a camera following hands moves slower)
+    angular_speed_tol: float = 0.25   # camera angular speed, rad/s (about 14 deg/s)
     hold: float = 0.3                 # the settled condition must hold this long, s
     max_cut: float = 5.0              # longest single cut, s
     min_cut: float = 0.2              # shorter cuts are not worth a jump cut, s
@@ -72,28 +75,29 @@ class Transition:
                 "from": self.from_shot, "to": self.to_shot, "cue": self.cue, "settled": self.settled}
 
 
-def camera_speeds(tracks: SessionTracks, max_rate: float = 200.0, kin=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(t, linear m/s, angular rad/s)`` of the camera, from ``/robot/state`` (or, without it,
-    from ``/planner`` ``camera_position`` differences, linear only)."""
-    t, q, dq = tracks.robot_series()
-    if len(t):
-        if max_rate and len(t) > 1:  # thin 1 kHz state down to max_rate
-            keep = [0]
-            for i in range(1, len(t)):
-                if t[i] - t[keep[-1]] >= 1.0 / max_rate:
-                    keep.append(i)
-            t, q, dq = t[keep], q[keep], dq[keep]
+def camera_speeds(tracks: SessionTracks, max_rate: float = 100.0, kin=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(t, linear m/s, angular rad/s)`` of the camera between consecutive ``/robot/state``
+    samples (camera poses by forward kinematics of the measured ``q``, thinned to ``max_rate``;
+    differencing poses is robust to noisy ``dq``).  Without robot states, the ``/planner``
+    ``camera_position`` differences (linear only)."""
+    t, q, _dq = tracks.robot_series()
+    if len(t) >= 2:
+        keep = [0]
+        for i in range(1, len(t)):
+            if t[i] - t[keep[-1]] >= 1.0 / max_rate - 1e-9:
+                keep.append(i)
+        t, q = t[keep], q[keep]
         if kin is None:
             from stargazer.robot.kinematics import default_kinematics
 
             kin = default_kinematics()
-        lin = np.empty(len(t))
-        ang = np.empty(len(t))
-        for i in range(len(t)):
-            v = kin.camera_jacobian(q[i]) @ dq[i]
-            lin[i] = np.linalg.norm(v[:3])
-            ang[i] = np.linalg.norm(v[3:])
-        return t, lin, ang
+        T = np.array([kin.camera_pose(qi) for qi in q])
+        dt = np.maximum(np.diff(t), 1e-6)
+        lin = np.linalg.norm(np.diff(T[:, :3, 3], axis=0), axis=1) / dt
+        rel = np.einsum("nji,njk->nik", T[:-1, :3, :3], T[1:, :3, :3])  # R_prev^T R_next
+        cos = np.clip((np.trace(rel, axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0)
+        ang = np.arccos(cos) / dt
+        return t, np.concatenate([[0.0], lin]), np.concatenate([[0.0], ang])
     msgs = [m for m in tracks.records.get("/planner", []) if m.get("camera_position") is not None]
     if len(msgs) >= 2:
         t = np.array([float(m["t"]) for m in msgs])

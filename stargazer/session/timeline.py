@@ -50,8 +50,8 @@ def _color(table: dict, value: str) -> str:
 
 
 def keyframe_times(tracks: SessionTracks, max_keyframes: int = 8) -> list[tuple[float, str]]:
-    """``(t, label)`` at the middle of each shot segment (shot kind + framing + angle), keeping
-    the longest ``max_keyframes`` segments if there are more."""
+    """``(t, label)`` at the middle of each shot segment (shot kind + framing + angle) that lasts
+    at least 0.5 s (or 2 % of the session), keeping the longest ``max_keyframes``."""
     msgs = tracks.shot_msgs
     if not msgs:
         return []
@@ -59,7 +59,9 @@ def keyframe_times(tracks: SessionTracks, max_keyframes: int = 8) -> list[tuple[
 
     vals = [f"{_shot_value(m, 'kind')}|{_shot_value(m, 'framing')}|{_shot_value(m, 'angle')}" for m in msgs]
     segs = runs([float(m["t"]) for m in msgs], vals, tracks.t_end, msgs)
-    segs = [s for s in segs if s.duration > 0]
+    span = max(tracks.t_end - tracks.t_start, 1e-9)
+    long_enough = [s for s in segs if s.duration >= min(0.5, 0.02 * span)]  # skip blips (a 50 ms hold)
+    segs = long_enough or [s for s in segs if s.duration > 0]
     if len(segs) > max_keyframes:
         segs = sorted(sorted(segs, key=lambda s: -s.duration)[:max_keyframes], key=lambda s: s.t0)
     out = []

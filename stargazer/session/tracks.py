@@ -187,10 +187,12 @@ class SessionTracks:
         return sorted(events)
 
     def planner_series(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(t, framing_error)``; a missing/None error (subject lost) is NaN."""
+        """``(t, framing error)`` of the real camera (``framing_error_actual``, or the plan's
+        ``framing_error`` in logs without it); a missing error (subject lost) is NaN."""
         msgs = self.records.get("/planner", [])
+        key = "framing_error_actual" if any("framing_error_actual" in m for m in msgs) else "framing_error"
         t = np.array([float(m["t"]) for m in msgs])
-        fe = np.array([_num(m.get("framing_error")) for m in msgs])
+        fe = np.array([_num(m.get(key)) for m in msgs])
         return t, fe
 
     def robot_series(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
