@@ -140,9 +140,9 @@ def cmd_tick(args: argparse.Namespace) -> int:
     try:
         for t in script.times():
             if args.step:
-                try:
-                    input(f"-- t={t:.2f}s: Enter for the next tick (Ctrl-D to stop) --")
-                except EOFError:
+                sys.stderr.write(f"-- t={t:.2f}s: Enter for the next tick (Ctrl-D to stop) --\n")
+                sys.stderr.flush()
+                if not sys.stdin.readline():
                     break
             out = d.tick(script.cues_at(t), script.feedback_at(t))
             snap = out.snapshot
