@@ -172,7 +172,7 @@ def draw_overlay(frame: np.ndarray, info: Mapping, bgr: bool = False) -> np.ndar
     badges = [("FRAMING", framing.upper(), framing != "normal"),
               ("ANGLE", angle.upper(), angle != "standard"),
               ("MOVE", movement.upper(), movement in MOVING_KINDS)]
-    bw = int(150 * k)
+    bw = int(162 * k)
     bh = int(22 * k)
     for i, (name, value, highlight) in enumerate(badges):
         y0 = pad + i * (bh + int(4 * k))
