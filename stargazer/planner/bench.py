@@ -11,8 +11,10 @@ pose against the true subject at every video frame (30 fps)::
     stargazer bench planner --quick
     stargazer bench planner --json planner.json --horizon 12
 
-Figures: solve time p50/p99, framing error p50/p95 (fraction of frame width), camera RMS
-jerk, minimum manipulability, limit violations at 1 kHz, solver failures (total, and those
+Figures: solve time p50/p99 (wall clock, and process CPU time, which is steadier on a
+shared machine), framing error p50/p95 (fraction of frame width), camera RMS
+jerk of the smoothed 1 kHz stream (and of the planner's 10 Hz waypoints, which shows what
+the planner hands the smoother), minimum manipulability, limit violations at 1 kHz, solver failures (total, and those
 that reached the arm: a fallback followed by a limit violation or a rejected target), and
 for the baseline the ticks where the prototype's monitor would have halted the take
 (manipulability below the floor or a joint within 0.05 rad of its limit).
@@ -38,6 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--horizon", type=int, default=10, help="planner horizon steps N (default 10)")
     parser.add_argument("--dt", type=float, default=0.1, help="planner step (s, default 0.1)")
     parser.add_argument("--solver", default="ipopt", choices=["ipopt", "sqpmethod"], help="our NLP solver")
+    parser.add_argument("--max-iter", type=int, default=None, help="cap on solver iterations per tick")
     parser.add_argument("--no-jit", action="store_true", help="interpreted CasADi functions (no C compile)")
     parser.add_argument("--scenario", action="append", help="run only these scenarios (repeatable)")
 
@@ -128,7 +131,8 @@ def _run_one(planner, scen: Scenario, kin, dt: float, baseline: bool) -> dict:
     mon = LimitMonitor(kin.limits)
     sub = int(round(dt / sm.dt))
     steps = int(round(scen.duration / dt))
-    solve_ms, framing, cams, manip = [], [], [], []
+    solve_ms, cpu_ms, framing, cams, manip, plan_cams = [], [], [], [], [], []
+    capped0 = getattr(planner, "capped", 0)
     failures = reached = halts = rejected0 = 0
     q, dq = q0.copy(), np.zeros(7)
     lim = kin.limits
@@ -136,8 +140,11 @@ def _run_one(planner, scen: Scenario, kin, dt: float, baseline: bool) -> dict:
     for k in range(steps):
         t = k * dt
         req, _ = scen.request(t)
+        c0 = time.process_time()
         res = planner.update(PlannerInput(t=t, q=q, dq=dq, request=req))
+        cpu_ms.append((time.process_time() - c0) * 1000.0)
         solve_ms.append(res.solve_ms)
+        plan_cams.append(res.camera_position)
         failed = res.status != "ok"
         failures += failed
         rejected0 = sm.rejected
@@ -162,8 +169,12 @@ def _run_one(planner, scen: Scenario, kin, dt: float, baseline: bool) -> dict:
             halts += 1
     cams = np.array(cams)
     jerk = np.diff(cams, n=3, axis=0) / sm.dt**3
+    plan_jerk = np.diff(np.array(plan_cams), n=3, axis=0) / dt**3
     return {
         "solve_ms": solve_ms,
+        "cpu_ms": cpu_ms,
+        "plan_jerk_sq": np.sum(plan_jerk**2, axis=1).tolist(),
+        "capped": getattr(planner, "capped", 0) - capped0,
         "framing": framing,
         "jerk_sq": (np.sum(jerk**2, axis=1)).tolist(),
         "min_manip": float(min(manip)),
@@ -179,16 +190,22 @@ def _summary(runs: list[dict]) -> dict:
     ms = np.concatenate([r["solve_ms"] for r in runs])
     fr = np.concatenate([r["framing"] for r in runs])
     js = np.concatenate([r["jerk_sq"] for r in runs])
+    cpu = np.concatenate([r["cpu_ms"] for r in runs])
+    pj = np.concatenate([r["plan_jerk_sq"] for r in runs])
     viol = {k: sum(r["violations"][k] for r in runs) for k in runs[0]["violations"]}
     return {
         "solve_ms_p50": float(np.percentile(ms, 50)),
         "solve_ms_p99": float(np.percentile(ms, 99)),
         "framing_p50": float(np.percentile(fr, 50)),
         "framing_p95": float(np.percentile(fr, 95)),
+        "cpu_ms_p50": float(np.percentile(cpu, 50)),
+        "cpu_ms_p99": float(np.percentile(cpu, 99)),
         "rms_jerk": float(math.sqrt(np.mean(js))),
+        "plan_rms_jerk": float(math.sqrt(np.mean(pj))),
         "min_manipulability": float(min(r["min_manip"] for r in runs)),
         **viol,
         "failures": int(sum(r["failures"] for r in runs)),
+        "capped": int(sum(r["capped"] for r in runs)),
         "failures_reaching_arm": int(sum(r["failures_reaching_arm"] for r in runs)),
         "halts": int(sum(r["halts"] for r in runs)),
         "ticks": int(sum(r["ticks"] for r in runs)),
@@ -198,9 +215,12 @@ def _summary(runs: list[dict]) -> dict:
 ROWS = [
     ("solve_ms_p50", "solve time p50 (ms)", "{:.2f}"),
     ("solve_ms_p99", "solve time p99 (ms)", "{:.2f}"),
+    ("cpu_ms_p50", "solve CPU time p50 (ms)", "{:.2f}"),
+    ("cpu_ms_p99", "solve CPU time p99 (ms)", "{:.2f}"),
     ("framing_p50", "framing error p50 (width)", "{:.4f}"),
     ("framing_p95", "framing error p95 (width)", "{:.4f}"),
-    ("rms_jerk", "camera RMS jerk (m/s^3)", "{:.2f}"),
+    ("rms_jerk", "camera RMS jerk 1 kHz (m/s^3)", "{:.2f}"),
+    ("plan_rms_jerk", "waypoint RMS jerk 10 Hz (m/s^3)", "{:.2f}"),
     ("min_manipulability", "min manipulability", "{:.4f}"),
     ("position_violations", "position violations", "{:d}"),
     ("velocity_violations", "velocity violations", "{:d}"),
@@ -208,6 +228,7 @@ ROWS = [
     ("jerk_violations", "jerk violations", "{:d}"),
     ("failures", "solver failures", "{:d}"),
     ("failures_reaching_arm", "failures reaching the arm", "{:d}"),
+    ("capped", "iteration-capped solves used", "{:d}"),
     ("halts", "prototype halt conditions", "{:d}"),
     ("ticks", "planner ticks", "{:d}"),
 ]
@@ -241,6 +262,8 @@ def run(args: argparse.Namespace) -> int:
 
     kin = default_kinematics()
     cfg = PlannerConfig(horizon=args.horizon, dt=args.dt, solver=args.solver, jit=not args.no_jit)
+    if args.max_iter:
+        cfg.max_iter = args.max_iter
     t0 = time.perf_counter()
     ours = CameraPlanner(kin, cfg)
     print(f"built our NLP in {time.perf_counter() - t0:.1f} s "

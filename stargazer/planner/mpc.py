@@ -70,7 +70,9 @@ class PlannerConfig:
     horizon: int = 10
     dt: float = 0.1
     solver: str = "ipopt"  # ipopt | sqpmethod | fatrop
-    max_iter: int = 40
+    max_iter: int = 8
+    #: use the iterate when IPOPT stops at ``max_iter`` (if it is within every limit)
+    accept_capped: bool = True
     #: wall-clock budget per solve (s); beyond it the solve counts as failed
     time_limit: float = 0.05
     max_keepouts: int = 3
@@ -78,14 +80,16 @@ class PlannerConfig:
     table_margin: float = 0.08
     #: floor on sqrt(det(J J^T)) of the camera frame
     min_manipulability: float = 0.02
-    #: horizon steps (1-based) carrying the exact manipulability floor
-    manipulability_steps: tuple[int, ...] = (1, 5, 10)
+    #: horizon steps (1-based, -1 = last) carrying the exact manipulability floor.  Only step 1
+    #: is ever executed, so constraining it bounds every waypoint the arm receives; the last
+    #: step keeps the plan heading somewhere well-conditioned.
+    manipulability_steps: tuple[int, ...] = (1, -1)
     #: conditioning proxies: elbow q4 <= elbow_max, wrist q6 >= wrist_min (rad)
     elbow_max: float = -0.35
     wrist_min: float = 0.35
     #: fraction of the smoother's (camera-scaled) velocity limits the plan may use
     velocity_fraction: float = 0.9
-    #: fraction of the smoother's acceleration limits the plan may use (second differences)
+    #: fraction of the smoother's acceleration limits the plan may use (second differences; 0 = no bound)
     acceleration_fraction: float = 0.8
     #: velocity decay per step of the fallback plan
     fallback_decay: float = 0.6
@@ -170,6 +174,8 @@ class CameraPlanner:
         self.compiled: str | None = None
         self._build()
         self._fail_next = 0
+        #: solves stopped at ``max_iter`` whose (feasible) iterate was used
+        self.capped = 0
         #: why the last fallback happened (solver status), for logs and benchmarks
         self.last_failure: str | None = None
         self._orbit_starts: dict[float, tuple[float, np.ndarray]] = {}
@@ -222,9 +228,13 @@ class CameraPlanner:
             elapsed = time.perf_counter() - t_start
             x = np.array(sol["x"]).ravel()
             Q = x[: 7 * N].reshape(N, 7)
-            ok = bool(stats.get("success", False)) or stats.get("return_status") in (
-                "Solved_To_Acceptable_Level",
-            )
+            rstatus = stats.get("return_status")
+            ok = bool(stats.get("success", False)) or rstatus == "Solved_To_Acceptable_Level"
+            if not ok and rstatus == "Maximum_Iterations_Exceeded" and cfg.accept_capped:
+                # real-time iteration: a capped but feasible iterate improves on the warm start,
+                # and the next tick continues from it (the limits are checked below)
+                ok = True
+                self.capped += 1
             if not ok or elapsed > cfg.time_limit * 1.5 or not np.all(np.isfinite(Q)):
                 raise _SolveFailed(str(stats.get("return_status", "failed")))
             sol_q = np.vstack([q0, Q])
@@ -328,7 +338,7 @@ class CameraPlanner:
         p = ca.SX.sym("p", P.n)
         g = lambda n: P.sym(p, n)  # noqa: E731
         Q = ca.SX.sym("Q", 7 * N)
-        msteps = [k for k in cfg.manipulability_steps if 1 <= k <= N]
+        msteps = sorted({k if k > 0 else N + 1 + k for k in cfg.manipulability_steps} & set(range(1, N + 1)))
         n_slack = N * K + N + len(msteps)
         S = ca.SX.sym("S", n_slack)
         self._nslack = n_slack
@@ -393,15 +403,16 @@ class CameraPlanner:
         for k in range(1, N + 1):
             cons.append(qs[k] - qs[k - 1])
         # acceleration limits on the second differences (v_0 is the measured velocity)
-        for k in range(1, N + 1):
+        for k in range(1, N + 1 if cfg.acceleration_fraction > 0 else 1):
             v_prev_k = dq0 if k == 1 else (qs[k - 1] - qs[k - 2]) / dt
             cons.append((qs[k] - qs[k - 1]) / dt - v_prev_k)
         gvec = ca.vertcat(*cons)
         n_soft = N * K + N + len(msteps)
         vmax = self.limits.velocity * cfg.velocity_fraction * dt
         amax = self.limits.acceleration * cfg.acceleration_fraction * dt
-        self._lbg = np.concatenate([np.zeros(n_soft), np.tile(-vmax, N), np.tile(-amax, N)])
-        self._ubg = np.concatenate([np.full(n_soft, np.inf), np.tile(vmax, N), np.tile(amax, N)])
+        na = N if cfg.acceleration_fraction > 0 else 0
+        self._lbg = np.concatenate([np.zeros(n_soft), np.tile(-vmax, N), np.tile(-amax, na)])
+        self._ubg = np.concatenate([np.full(n_soft, np.inf), np.tile(vmax, N), np.tile(amax, na)])
         nlp = {"x": ca.vertcat(Q, S), "p": p, "f": J, "g": gvec}
         self._solver = self._make_solver(nlp)
         self._cost_fn = ca.Function("cost", [nlp["x"], p], [J, ca.gradient(J, nlp["x"])], ["x", "p"], ["f", "grad"])
