@@ -35,7 +35,7 @@ def test_url_state_and_frames(mon):
     mon.publish("cues", {"t": 1.1, "flags": {"point_left": True, "speaking": False}})
     s = httpx.get(mon.url + "state").json()
     assert s["tree"]["children"][0]["name"] == "a"
-    assert s["statuses"] == {"root": "RUNNING", "root/a": "SUCCESS"}
+    assert s["statuses"] == {"root/a": "SUCCESS"}  # this tick's statuses: "root" was not ticked
     assert s["blackboard"] == {"shot": "a", "spread": None}  # NaN becomes null, not invalid JSON
     assert s["flags"] == {"point_left": True} and s["cue_log"] == [{"t": 1.1, "cue": "point_left"}]
     assert s["frame_index"] == 1 and "raise_hand" in s["cue_names"]

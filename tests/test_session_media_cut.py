@@ -76,7 +76,7 @@ def test_stargazer_cut_dir(tmp_path, capsys):
     write_session_mcap(tmp_path / "session.mcap", rec)
     n = len(rec["/camera/frame"])
     synthetic_video(tmp_path / "video.mp4", n)
-    assert main(["cut", str(tmp_path)]) == 0
+    assert main(["cut", str(tmp_path), "--quiet"]) == 0
     out = capsys.readouterr().out
     assert "5 shot changes -> 5 cuts" in out
     doc = json.loads((tmp_path / "cuts.json").read_text())
@@ -84,6 +84,7 @@ def test_stargazer_cut_dir(tmp_path, capsys):
     assert [round(a, 1) for a, _ in cuts] == [a for a, _ in expected]
     assert doc["params"]["framing_tol"] == CutParams().framing_tol
     assert (tmp_path / "cuts.edl").read_text().startswith("TITLE:")
+    assert (tmp_path / "timeline_cut.png").stat().st_size > 10000
     got = video_info(tmp_path / "video_cut.mp4")["frames"]
     assert got == frames_outside(cuts, n)
     # close to the ideal cut (at most one frame off per cut boundary)

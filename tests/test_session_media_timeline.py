@@ -68,3 +68,13 @@ def test_timeline_without_expected_or_cues(tmp_path):
     out = render_timeline(rec, tmp_path / "t.png")
     img = _read(out)
     assert _has_color(img, KIND_COLORS["action"]) and not _has_color(img, "#E05A5A", 1)
+
+
+def test_auto_cut_row(tmp_path):
+    rec, expected = synthetic_session()
+    plain = _read(render_timeline(rec, tmp_path / "a.png"))
+    marked = _read(render_timeline(rec, tmp_path / "b.png", cuts=expected))
+    assert marked.shape[0] > plain.shape[0]
+    kept = np.array([0xDD, 0xEE, 0xDD])
+    n_kept = [int(np.sum(np.all(np.abs(im.astype(int) - kept) <= 3, axis=2))) for im in (plain, marked)]
+    assert n_kept[1] > n_kept[0] + 2000  # the kept-footage band (plain has only anti-aliasing pixels)

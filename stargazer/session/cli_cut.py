@@ -1,7 +1,8 @@
 """``stargazer cut DIR``: cut the camera's transitions between shots out of a session's video.
 
 Reads ``DIR/session.mcap``, writes ``DIR/cuts.json`` (the cut intervals, the transitions behind
-them and the thresholds used) and ``DIR/cuts.edl`` (CMX 3600 list of the kept footage), and
+them and the thresholds used), ``DIR/cuts.edl`` (CMX 3600 list of the kept footage) and
+``DIR/timeline_cut.png`` (the session timeline with an auto-cut row), and
 renders ``DIR/video_cut.mp4`` from ``DIR/video.mp4`` (and ``video_overlay_cut.mp4`` from
 ``video_overlay.mp4`` when the session recorded the monitor overlay).  Thresholds: see
 :mod:`stargazer.session.cut`.
@@ -10,7 +11,6 @@ renders ``DIR/video_cut.mp4`` from ``DIR/video.mp4`` (and ``video_overlay_cut.mp
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from stargazer.errors import UserError
@@ -34,6 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--min-cut", type=float, default=d.min_cut, metavar="S",
                         help=f"drop cuts shorter than S seconds (default {d.min_cut})")
     parser.add_argument("--no-render", action="store_true", help="write the cut list only, no video")
+    parser.add_argument("--no-timeline", action="store_true", help="do not draw timeline_cut.png")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -70,6 +72,13 @@ def run(args: argparse.Namespace) -> int:
     for c in doc["cuts"]:
         print(f"  cut {c['t0']:8.2f} .. {c['t1']:8.2f} s")
     print(f"wrote {d / 'cuts.json'} and {d / 'cuts.edl'}")
+    if not args.no_timeline:
+        from .timeline import render_timeline
+
+        video = d / "video.mp4"
+        render_timeline(tracks, d / "timeline_cut.png", keyframes_from=video if video.exists() else None,
+                        cuts=[(c["t0"], c["t1"]) for c in doc["cuts"]])
+        print(f"wrote {d / 'timeline_cut.png'} (the timeline with the cuts marked)")
     if args.no_render:
         return 0
     cuts = [(c["t0"], c["t1"]) for c in doc["cuts"]]
@@ -78,15 +87,16 @@ def run(args: argparse.Namespace) -> int:
     for src, dst in (("video.mp4", "video_cut.mp4"), ("video_overlay.mp4", "video_overlay_cut.mp4")):
         if not (d / src).exists():
             continue
-        tty = sys.stderr.isatty()
+        from .progress import Progress
 
-        def progress(i, n, _name=dst):
-            if tty and n:
-                print(f"\r  rendering {_name}: {100 * i // max(n, 1):3d}%", end="", file=sys.stderr, flush=True)
+        bar = Progress(total=None, label=f"rendering {dst}", unit="frames", enabled=not args.quiet)
+
+        def progress(i, n, _bar=bar):
+            _bar.total = n or None
+            _bar.update(i)
 
         res = render_cut(d / src, cuts, d / dst, frame_times=times, progress=progress)
-        if tty:
-            print(file=sys.stderr)
+        bar.close()
         print(f"wrote {d / dst}: {res['frames_out']} of {res['frames_in']} frames kept")
         rendered = True
     if not rendered:

@@ -90,11 +90,12 @@ def _grab_frames(video, times: list[float], tracks: SessionTracks) -> list[np.nd
 
 
 def render_timeline(log: Any, out_png, keyframes_from=None, max_keyframes: int = 8, title: str | None = None,
-                    video=None) -> Path:
+                    video=None, cuts=None) -> Path:
     """Draw the timeline of the session ``log`` into ``out_png``; returns the path.
 
     ``keyframes_from`` (alias ``video``) is the session's video; without it the figure has no
-    keyframe row.
+    keyframe row.  ``cuts`` (``[(t0, t1), ...]``, see :mod:`stargazer.session.cut`) adds an
+    "Auto-cut" row marking the footage the cut removes.
     """
     import matplotlib
 
@@ -124,6 +125,8 @@ def render_timeline(log: Any, out_png, keyframes_from=None, max_keyframes: int =
     events = tracks.cue_events()
     if events:
         rows.append(("Cues", None, None, 0.8))
+    if cuts is not None:
+        rows.append(("Auto-cut", None, None, 0.6))
 
     # layout in inches: title, keyframes, bands, axis label, legend
     W = 14.0
@@ -156,6 +159,13 @@ def render_timeline(log: Any, out_png, keyframes_from=None, max_keyframes: int =
                     if hi > lo:
                         ax.broken_barh([(lo, hi - lo)], (y + 0.05, h - 0.1),
                                        facecolors="#6ABF69" if a.value == e.value else "#E05A5A", linewidth=0)
+        elif label == "Auto-cut":
+            spans = [(float(a), float(b) - float(a)) for a, b in cuts if b > a]
+            ax.broken_barh([(t0, span)], (y + 0.1, h - 0.2), facecolors="#DDEEDD", linewidth=0)
+            ax.broken_barh(spans, (y + 0.1, h - 0.2), facecolors="#555555", hatch="////", edgecolor="white",
+                           linewidth=0)
+            cut_s = sum(w for _, w in spans)
+            label = f"Auto-cut\n({cut_s:.0f} of {span:.0f} s)"
         elif label == "Cues":
             ax.axhline(yc, color="#DDDDDD", lw=0.8, zorder=0)
             for t, name in events:
@@ -190,6 +200,9 @@ def render_timeline(log: Any, out_png, keyframes_from=None, max_keyframes: int =
     if expected:
         groups.append(("Agreement", [Patch(facecolor="#6ABF69", label="matches expected"),
                                      Patch(facecolor="#E05A5A", label="differs")]))
+    if cuts is not None:
+        groups.append(("Auto-cut", [Patch(facecolor="#DDEEDD", label="kept"),
+                                    Patch(facecolor="#555555", hatch="////", edgecolor="white", label="cut (transition)")]))
     if events:
         names = list(dict.fromkeys(n for _, n in events))
         groups.append(("Cues", [Line2D([], [], marker=CUE_STYLE.get(n, ("o", "#555"))[0],
