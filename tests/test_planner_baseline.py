@@ -51,6 +51,5 @@ def test_baseline_tracks_within_bounds(kin):
         r = base.update(PlannerInput(t=0.1 * i, q=q, dq=dq, request=req))
         assert np.all(np.abs(r.q - q) <= base.limits.velocity * base.dt + 1e-12)
         q, dq = r.q, r.dq
-        R = cartesian_to_polar(r.camera_position)
         errs.append(r.framing_error)
     assert errs[-1] < errs[0] and errs[-1] < 0.05

@@ -130,9 +130,12 @@ def test_orbit_moves_along_arc_and_can_be_interrupted(planner, kin):
     res = run(planner, [action(center, distance=0.6)] * 15)
     q = res[-1][1].q
     cam0 = res[-1][1].camera_position
-    orbit = OrbitSpec(center=center, t0=1.5, direction=1)
-    oreq = CameraRequest(shot="orbit", subject=center, movement="orbit", orbit=orbit)
-    mid = run(planner, [oreq] * 40, q=q, t0=1.5)  # 4 s of a 10 s orbit
+    # the centre drifts (the fingertips move) while the camera orbits
+    centers = [center + np.array([0.0, 0.01 * 0.1 * i, 0.0]) for i in range(40)]
+    oreqs = [CameraRequest(shot="orbit", subject=c, movement="orbit", orbit=OrbitSpec(center=c, t0=1.5, direction=1))
+             for c in centers]
+    mid = run(planner, oreqs, q=q, t0=1.5)  # 4 s of a 10 s orbit
+    center = centers[-1]
     az = lambda p: math.atan2(p[1] - center[1], p[0] - center[0])  # noqa: E731
     cam_mid = mid[-1][1].camera_position
     turned = (az(cam_mid) - az(cam0) + math.pi) % (2 * math.pi) - math.pi
@@ -167,3 +170,18 @@ def test_keepout_sphere_and_table_respected(planner, kin):
     res = run(planner, [low] * 30)
     for _, r, _ in res:
         assert r.camera_position[2] >= planner.config.table_margin - 5e-3
+
+
+def test_truck_turns_heading_to_look_dir(planner, kin):
+    """A truck shot sets look_dir perpendicular to the finger trace; the camera heading follows."""
+    planner.reset(NEUTRAL_Q)
+    ang = math.radians(25)
+    look = np.array([math.cos(ang), math.sin(ang)])
+    req = CameraRequest(shot="truck", movement="truck", subject=np.array([1.1, 0.1, 0.1]), look_dir=look,
+                        weights=Weights(orientation=2.0))
+    res = run(planner, [req] * 40)
+    assert all(r.status == "ok" for _, r, _ in res)
+    z = kin.camera_pose(res[-1][1].q)[:3, 2]
+    heading = math.atan2(z[1], z[0])
+    assert abs(heading - ang) < math.radians(6)
+    assert res[-1][1].framing_error < 0.03

@@ -238,7 +238,7 @@ def _table(ours: dict, base: dict, title: str) -> str:
     lines = [title, f"{'':30s} {'ours':>12s} {'baseline':>12s} {'ratio':>8s}"]
     for key, label, fmt in ROWS:
         a, b = ours[key], base[key]
-        ratio = f"{a / b:8.2f}" if isinstance(a, float) and b else ""
+        ratio = f"{a / b:8.2f}" if isinstance(a, float) and abs(b) > 1e-6 else ""
         lines.append(f"{label:30s} {fmt.format(a):>12s} {fmt.format(b):>12s} {ratio}")
     return "\n".join(lines)
 
