@@ -230,7 +230,7 @@ class SimulatedInstructor:
                 prev = self.hands[s].last()
                 dist = float(np.linalg.norm(target - prev.wrist))
                 v = rng.uniform(0.6, 1.2) * speed
-                dt = max(0.35, 1.0 * dist / max(v, 1e-3))
+                dt = max(0.4, 1.875 * dist / max(v, 1e-3))  # min-jerk peak speed = 1.875 x mean
                 t1 = min(a.end, t + dt)
                 yaw = rng.uniform(-0.5, 0.5) - sgn * 0.25
                 fwd = _unit(np.cos(yaw) * f + np.sin(yaw) * l + np.array([0, 0, -rng.uniform(0.2, 0.7)]))

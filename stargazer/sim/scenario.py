@@ -131,7 +131,7 @@ class Scenario:
                 problems.add(doc.loc_of(k), f"unknown key '{k}'{did_you_mean(str(k), known)}")
         props: dict[str, np.ndarray] = {"table": WORKCELL.table_center + np.array([0.15, 0.0, 0.03])}
         raw_props = doc.get("props", {})
-        if not isinstance(raw_props, LocDict):
+        if not isinstance(raw_props, (LocDict, dict)):
             problems.add(doc.value_loc("props"), "'props' must map names to [x, y, z] points")
             raw_props = {}
         for name, v in raw_props.items():
@@ -339,7 +339,7 @@ def _action(entry, loc, problems, props, cursor) -> Action | None:
             if default is None:
                 problems.add(loc, f"'{kind}' needs '{name}'")
                 ok = False
-            args[name] = default
+            args[name] = props[default].copy() if typ == "target" and isinstance(default, str) else default
             continue
         v, vloc = entry[name], entry.value_loc(name)
         if typ == "target":
