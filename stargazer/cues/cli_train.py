@@ -59,9 +59,11 @@ def run(args: argparse.Namespace) -> int:
                       f"precision {cc['precision']:.3f}, recall {cc['recall']:.3f}")
         _progress(f"wrote {report['weights']} ({report['weights_bytes']} bytes)")
     else:
+        from .speech import DEFAULT_HEAD
         from .train_speech import train_speech
 
-        report = train_speech(args.data, args.out, seed=args.seed, progress=_progress)
+        report = train_speech(args.data, args.out or DEFAULT_HEAD, seed=args.seed, progress=_progress)
+        _progress(f"wrote {report['weights']} ({report['weights_bytes']} bytes)")
     text = json.dumps(report, indent=2, sort_keys=True)
     print(text)
     if args.json:
