@@ -1,0 +1,168 @@
+"""``stargazer node sensors|director|robot|monitor``: one stage as a Zenoh node.
+
+::
+
+    # robot machine (listens; the others connect to it)
+    stargazer node robot --backend pybullet --listen tcp/0.0.0.0:7447
+    # workstation
+    stargazer node director --tree trees/stargazer.yaml --connect tcp/robot-pc:7447 --out director-out
+    stargazer node sensors --scenario lego --connect tcp/robot-pc:7447
+    stargazer node monitor --port 8080 --connect tcp/robot-pc:7447
+
+Key expressions, payloads and a two-machine example: ``stargazer/session/NODES.md``.
+Every node ends cleanly on Ctrl-C or SIGTERM; the robot brakes to rest first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def _endpoint(text: str) -> str:
+    proto, sep, rest = text.partition("/")
+    if not sep or proto not in ("tcp", "udp", "tls", "quic", "ws", "unixsock-stream") or not rest:
+        raise argparse.ArgumentTypeError(f"expected a Zenoh endpoint like tcp/127.0.0.1:7447, got '{text}'")
+    return text
+
+
+def _positive(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got '{text}'") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got '{text}'")
+    return v
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("Zenoh")
+    g.add_argument("--prefix", default="stargazer/default", help="key-expression prefix shared by the nodes of one take")
+    g.add_argument("--listen", action="append", type=_endpoint, default=[], metavar="ENDPOINT",
+                   help="listen on a Zenoh endpoint, e.g. tcp/0.0.0.0:7447 (repeatable)")
+    g.add_argument("--connect", action="append", type=_endpoint, default=[], metavar="ENDPOINT",
+                   help="connect to a peer, e.g. tcp/192.168.1.20:7447 (repeatable; retried until it is up)")
+    g.add_argument("--scouting", action="store_true", help="also find peers by multicast scouting (trusted LAN only)")
+    p.add_argument("--out", metavar="DIR", help="write this node's own log / summary here")
+    p.add_argument("--duration", type=_positive, help="stop after this many seconds")
+    p.add_argument("--quiet", action="store_true", help="less output on stderr")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="role", metavar="ROLE", required=True)
+
+    s = sub.add_parser("sensors", help="publish instructor frames (scenario or UDP sensors) on 'instructor'")
+    src = s.add_mutually_exclusive_group(required=True)
+    src.add_argument("--scenario", help="bundled scenario name (smoke, lego, ...) or a scenario YAML")
+    src.add_argument("--udp", action="store_true", help="forward the prototype's UDP sensor streams (live)")
+    s.add_argument("--udp-host", default="127.0.0.1", help="address the UDP inputs bind to")
+    s.add_argument("--seed", type=int, default=0, help="seed of the simulated sensors")
+    pace = s.add_mutually_exclusive_group()
+    pace.add_argument("--fast", action="store_true", help="publish scenario time as fast as the director takes it")
+    pace.add_argument("--speed", type=_positive, default=1.0, help="scenario seconds per wall second (default 1)")
+    s.add_argument("--no-wait", action="store_true", help="do not wait for a ready director before publishing")
+    _common(s)
+
+    d = sub.add_parser("director", help="cues + director + planner: 'instructor' -> 'cues', 'tick', 'shot', 'plan'")
+    d.add_argument("--tree", default="trees/stargazer.yaml", help="behaviour tree YAML")
+    d.add_argument("--planner", default="mpc", choices=["mpc", "baseline"])
+    d.add_argument("--live", action="store_true",
+                   help="follow the wall clock and take frames as they come (default: lockstep on the sensors' clock)")
+    d.add_argument("--watchdog", type=_positive, default=0.5, metavar="S", help="session watchdog timeout (default 0.5 s)")
+    d.add_argument("--wait", type=_positive, default=5.0, metavar="S",
+                   help="lockstep: how long a tick waits for the sensors' clock before going on without frames")
+    _common(d)
+
+    r = sub.add_parser("robot", help="1 kHz smoother + safety gate + backend toward the latest 'plan'")
+    r.add_argument("--backend", default="pybullet", choices=["pybullet", "franka"])
+    r.add_argument("--robot-host", help="Franka controller address (with --backend franka)")
+    r.add_argument("--yes", action="store_true", help="skip the confirmation before moving a real robot")
+    r.add_argument("--plan-timeout", type=_positive, default=0.5, metavar="S",
+                   help="brake to a stop when no plan arrives for this long (default 0.5 s)")
+    r.add_argument("--resume-after", type=_positive, default=0.2, metavar="S",
+                   help="plans must be back this long before the arm resumes (default 0.2 s)")
+    _common(r)
+
+    m = sub.add_parser("monitor", help="serve the web camera monitor from the bus; publish its controls")
+    m.add_argument("--port", type=int, default=0, help="HTTP port on 127.0.0.1 (default: a free one)")
+    m.add_argument("--host", default="127.0.0.1", help="HTTP address (default 127.0.0.1)")
+    _common(m)
+
+
+def open_bus(args):
+    from ..errors import UserError
+    from .transport import ZenohBus
+
+    try:
+        return ZenohBus(prefix=args.prefix, listen=args.listen or None, connect=args.connect or None,
+                        scouting=bool(args.scouting))
+    except Exception as err:  # zenoh raises its own error type for a bad endpoint / busy port
+        raise UserError(f"cannot open the Zenoh session: {err}") from None
+
+
+def run(args) -> int:
+    from . import nodes
+    from .cli_run import resolve_tree
+
+    role = args.role
+    if role == "director":
+        tree = resolve_tree(args.tree)  # a bad tree fails before any network is opened
+    if role == "robot":
+        from ..robot.kinematics import default_kinematics
+        from .session import SessionConfig, make_backend
+
+        cfg = SessionConfig(backend=args.backend, video=False, robot_host=args.robot_host, yes=bool(args.yes))
+        backend = make_backend(args.backend, cfg)
+    if role == "sensors":
+        from .sources import ScenarioSource, UdpSource
+
+        if args.udp:
+            source = UdpSource(duration=args.duration, host=args.udp_host)
+        else:
+            source = ScenarioSource(args.scenario, seed=args.seed)
+    bus = open_bus(args)
+    try:
+        if role == "sensors":
+            node = nodes.SensorsNode(bus, source, pace=0.0 if args.fast else float(args.speed),
+                                     wait_director=not args.no_wait, duration=args.duration, quiet=args.quiet)
+            stats = node.run()
+            print(f"sensors: published {stats.get('frames', 0)} frames in {stats.get('ticks', 0)} ticks", file=sys.stderr)
+            return 0
+        if role == "director":
+            from .watchdog import WatchdogConfig
+
+            node = nodes.DirectorNode(bus, tree, out=args.out, lockstep=not args.live, duration=args.duration,
+                                      planner=args.planner, wait_s=args.wait, quiet=args.quiet,
+                                      watchdog=WatchdogConfig(cues=args.watchdog, director=args.watchdog,
+                                                              planner=args.watchdog))
+            result = node.run()
+            if result is None:
+                return 130
+            shots = result.records.get("/director/shot", [])
+            print(f"director: {result.metrics.get('duration_s', 0):.2f} s, {len(shots)} shot decisions, "
+                  f"{node.planner_seq()} plans published, source {dict(node.source.stats)}", file=sys.stderr)
+            if args.out:
+                print(f"director: log in {Path(args.out) / 'session.mcap'}", file=sys.stderr)
+            return 0 if result.completed else 130
+        if role == "robot":
+            node = nodes.RobotNode(bus, backend, config=nodes.RobotConfig(plan_timeout=args.plan_timeout,
+                                                                          resume_after=args.resume_after),
+                                   out=args.out, quiet=args.quiet)
+            summary = node.run(duration=args.duration)
+            lat = summary["latency_ms"]
+            print(f"robot: {summary['duration_s']:.2f} s, {summary['plans']} plans, {summary['limit_violations']} limit "
+                  f"violations, {summary['stops']} stops / {summary['resumes']} resumes, plan latency p50 "
+                  f"{lat['plan_p50']} ms, sensors->command p50 {lat['sensors_to_command_p50']} ms", file=sys.stderr)
+            if not args.out and not args.quiet:
+                print(json.dumps({k: v for k, v in summary.items() if k != "events"}), file=sys.stderr)
+            return 0 if summary["limit_violations"] == 0 else 1
+        if role == "monitor":
+            node = nodes.MonitorNode(bus, port=args.port, host=args.host, quiet=args.quiet)
+            node.run(duration=args.duration)
+            return 0
+    finally:
+        bus.close()
+    return 2
