@@ -44,7 +44,8 @@ def test_url_state_and_frames(mon):
 
 
 def test_controls_are_validated_and_queued(mon):
-    post = lambda body: httpx.post(mon.url + "control", content=body if isinstance(body, bytes) else json.dumps(body))  # noqa: E731
+    post = lambda body: httpx.post(mon.url + "control", headers={"Content-Type": "application/json"},  # noqa: E731
+                                   content=body if isinstance(body, bytes) else json.dumps(body))
     assert post({"kind": "step"}).json()["ok"]
     r = post({"kind": "inject", "cue": "raise_hand", "duration": 2.5})
     assert r.status_code == 200 and r.json()["control"]["cue"] == "raise_hand"
@@ -90,3 +91,18 @@ def test_sse_stream_sends_state_then_updates(mon):
 def test_busy_port_is_a_clear_error(mon):
     with pytest.raises(OSError, match="cannot listen"):
         MonitorServer(port=mon.port).start()
+
+
+def test_other_sites_cannot_send_controls(mon):
+    body = json.dumps({"kind": "pause"})
+    r = httpx.post(mon.url + "control", content=body, headers={"Content-Type": "text/plain"})
+    assert r.status_code == 415  # a cross-site "simple" request (form/text) is not a control
+    r = httpx.post(mon.url + "control", content=body,
+                   headers={"Content-Type": "application/json", "Origin": "http://evil.example"})
+    assert r.status_code == 403 and "cross-origin" in r.json()["error"]
+    r = httpx.get(mon.url + "state", headers={"Host": "evil.example"})
+    assert r.status_code == 400  # DNS rebinding: unknown Host
+    r = httpx.post(mon.url + "control", content=body,
+                   headers={"Content-Type": "application/json", "Origin": f"http://localhost:{mon.port}"})
+    assert r.status_code == 200
+    assert [c.kind for c in mon.controls()] == ["pause"]

@@ -22,7 +22,9 @@ step one tick, inject a cue (name + duration) and reload the tree.
 
 HTTP interface: ``GET /`` the page, ``GET /state`` everything as JSON, ``GET /events`` the SSE
 stream (``event: <kind>``, JSON ``data``), ``GET /frame.jpg`` the latest frame (204 before the
-first), ``POST /control`` a JSON control (400 with a message if malformed).
+first), ``POST /control`` a JSON control (``Content-Type: application/json``; 400 with a
+message if malformed, 403 for requests from other web sites, whose pages must not steer the
+robot; only 127.0.0.1/localhost Host headers are served, against DNS rebinding).
 
 Node statuses are keyed by node path: a node's ``status_of`` or ``path`` field when the tree
 structure carries one (the director's does), else the names from the root joined with ``/``.
@@ -309,6 +311,9 @@ class MonitorServer:
         except RuntimeError:  # loop closed during shutdown
             pass
 
+    def _origins(self) -> set[str]:
+        return {f"http://{h}:{self.port}" for h in (self.host, "127.0.0.1", "localhost", "[::1]")}
+
     def _queue_control(self, c: Control) -> None:
         with self._lock:
             self._controls.append(c)
@@ -341,6 +346,13 @@ class MonitorServer:
             return Response(data, media_type="image/jpeg", headers={"Cache-Control": "no-store"})
 
         async def control(request: Request):
+            # only this page may send controls: JSON bodies need a CORS preflight we never grant,
+            # and a browser's Origin header must be this server (no cross-site requests)
+            origin = request.headers.get("origin")
+            if origin is not None and origin.rstrip("/") not in self._origins():
+                return JSONResponse({"ok": False, "error": f"cross-origin control from {origin} refused"}, status_code=403)
+            if request.headers.get("content-type", "").split(";")[0].strip() != "application/json":
+                return JSONResponse({"ok": False, "error": "send controls as application/json"}, status_code=415)
             try:
                 body = json.loads(await request.body() or b"null")
                 c = parse_control(body)
@@ -382,4 +394,8 @@ class MonitorServer:
             Route("/events", events),
             Mount("/static", app=StaticFiles(directory=str(STATIC)), name="static"),
         ]
-        return Starlette(routes=routes)
+        from starlette.middleware import Middleware
+        from starlette.middleware.trustedhost import TrustedHostMiddleware
+
+        hosts = sorted({self.host, "127.0.0.1", "localhost", "::1"})
+        return Starlette(routes=routes, middleware=[Middleware(TrustedHostMiddleware, allowed_hosts=hosts)])
