@@ -195,7 +195,9 @@ def render_timeline(log: Any, out_png, keyframes_from=None, max_keyframes: int =
     ax.set_axisbelow(True)
 
     # legend below the axis: one column per group
-    groups = [(g, [Patch(facecolor=c, edgecolor="#999999", lw=0.5, label=v) for v, c in table.items()])
+    order = {k: i for i, k in enumerate(list(KIND_COLORS) + list(MOVEMENT_COLORS))}
+    groups = [(g, [Patch(facecolor=c, edgecolor="#999999", lw=0.5, label=v)
+                   for v, c in sorted(table.items(), key=lambda vc: order.get(vc[0], len(order)))])
               for g, table in used.items() if table]
     if expected:
         groups.append(("Agreement", [Patch(facecolor="#6ABF69", label="matches expected"),
