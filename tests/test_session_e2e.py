@@ -1,0 +1,139 @@
+"""Whole takes on the short bundled scenario ("smoke"): outputs, replay determinism, SIGKILL survival."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from stargazer.cli import main
+from stargazer.session.log import read_log, read_topics
+
+pytestmark = pytest.mark.slow
+
+ALL_TOPICS = {"/session/meta", "/session/event", "/instructor", "/instructor/truth", "/cues", "/expected",
+              "/director/tick", "/director/shot", "/planner", "/robot/command", "/robot/state", "/camera/frame"}
+
+
+def _shots(records):
+    return [(d["t"], d["shot"], d["kind"], d["modifiers"]["framing"], d["modifiers"]["angle"])
+            for d in records["/director/shot"]]
+
+
+def test_end_to_end_take_writes_every_output(tmp_path):
+    out = tmp_path / "take"
+    fps = 5.0
+    code = main(["run", "--scenario", "smoke", "--out", str(out), "--fps", str(fps), "--size", "320x180", "--quiet"])
+    assert code == 0
+    for name in ("session.mcap", "metrics.json", "video.mp4", "video_overlay.mp4", "timeline.png"):
+        assert (out / name).stat().st_size > 1000, name
+
+    rec = read_topics(out / "session.mcap")
+    assert ALL_TOPICS <= set(rec), ALL_TOPICS - set(rec)
+    meta = rec["/session/meta"][0]
+    duration = meta["duration"]
+    assert meta["scenario"] == "smoke" and meta["backend"] == "pybullet" and 15 < duration < 60
+    # 1 kHz commands, batched per planner period, cover the whole take without gaps
+    cmds = rec["/robot/command"]
+    q = np.array([row for c in cmds for row in c["q"]])
+    assert q.shape == (round(duration * 1000), 7)
+    assert np.max(np.abs(np.diff(q, axis=0))) < 2.61 * 0.001 + 1e-9  # never faster than the arm allows
+    assert len(rec["/cues"]) == pytest.approx(duration * 30, abs=2)  # a director tick each 1/30 s
+    assert len(rec["/planner"]) == pytest.approx(duration * 10, abs=1)
+    assert all(set(d["statuses"]) for d in rec["/director/tick"][1:])
+    assert rec["/session/event"][-1]["kind"] == "end"
+
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["duration_s"] == pytest.approx(duration)
+    assert m["realtime_factor"] > 0.05
+    assert 0.85 <= m["agreement"] <= 1.0
+    assert m["limits"] == {"position_violations": 0, "velocity_violations": 0,
+                           "acceleration_violations": 0, "jerk_violations": 0}
+    assert m["recoveries"] == 0 and m["exceptions_caught"] == 0
+    assert 0 < m["planner"]["solve_ms_p50"] <= m["planner"]["solve_ms_p99"]
+    assert m["planner"]["updates"] == len(rec["/planner"])
+    assert {"action", "object", "instructor"} <= set(m["kinds"])
+    act = m["kinds"]["action"]
+    assert 0 <= act["framing_error_p50"] <= act["framing_error_p95"] <= 1.0
+    assert sum(s["time_s"] for s in m["shots"].values()) == pytest.approx(duration, abs=0.01)
+    kinds = [tr["to_kind"] for tr in m["transitions"]]
+    assert "object" in kinds and "instructor" in kinds
+    for tr in m["transitions"]:
+        assert tr["latency_s"] is None or 0 <= tr["latency_s"] <= 2.0
+        assert tr["settle_s"] is None or 0 <= tr["settle_s"] <= 10.0
+    assert 50 < m["peak_rss_mb"] < 1536
+
+    from stargazer.session.video import video_info
+
+    frames = round(duration * fps)
+    for name in ("video.mp4", "video_overlay.mp4"):
+        info = video_info(out / name)
+        assert abs(info["frames"] - frames) <= 1 and (info["width"], info["height"]) == (320, 180)
+    assert abs(len(rec["/camera/frame"]) - frames) <= 1 and m["video_frames"] == len(rec["/camera/frame"])
+
+
+def test_replay_reproduces_the_decisions(tmp_path, capsys):
+    a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
+    common = ["--no-video", "--no-timeline", "--quiet"]
+    assert main(["run", "--scenario", "smoke", "--duration", "12", "--out", str(a), *common]) == 0
+    assert main(["replay", str(a / "session.mcap"), "--out", str(b), *common]) == 0
+    assert "recorded" in capsys.readouterr().out  # the side-by-side comparison
+    assert main(["replay", str(a), "--stream", "instructor", "--out", str(c), *common]) == 0
+    ra, rb, rc = (read_topics(d / "session.mcap") for d in (a, b, c))
+    shots = _shots(ra)
+    assert len(shots) >= 3  # hold -> action -> object -> action in the first 12 s
+    assert _shots(rb) == shots  # the recorded cues: same tree, same decisions, same times
+    assert _shots(rc) == shots  # cues detected again from the recorded sensor frames
+    qa = np.array([r for d in ra["/robot/command"] for r in d["q"]])
+    qb = np.array([r for d in rb["/robot/command"] for r in d["q"]])
+    assert np.array_equal(qa, qb)  # and the same camera motion, sample for sample
+    assert rb["/session/meta"][0]["source"].startswith("log:")
+
+
+def test_sigkill_leaves_a_log_readable_to_its_last_second(tmp_path):
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "stargazer", "run", "--scenario", "smoke", "--realtime", "--no-video",
+           "--no-timeline", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    reported: list[float] = []
+    pattern = re.compile(r"^session\s+([0-9.]+)/")
+
+    def read():
+        for line in proc.stderr:
+            mt = pattern.match(line.strip())
+            if mt:
+                reported.append(float(mt.group(1)))
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and (not reported or reported[-1] < 3.0):
+            assert proc.poll() is None, "the session ended before it could be killed"
+            time.sleep(0.05)
+        assert reported and reported[-1] >= 3.0, "no progress reported"
+        t_seen = reported[-1]
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    recs = list(read_log(out / "session.mcap"))
+    topics = {r.topic for r in recs}
+    assert {"/session/meta", "/instructor", "/cues", "/director/tick", "/planner", "/robot/command"} <= topics
+    for topic in ("/cues", "/director/tick", "/planner", "/robot/command"):
+        last = max(r.t for r in recs if r.topic == topic)
+        assert last >= t_seen - 1.0, (topic, last, t_seen)
+    assert not any(r.topic == "/session/event" and r.data["kind"] == "end" for r in recs)
+    assert not (out / "metrics.json").exists()
