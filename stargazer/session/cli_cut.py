@@ -43,9 +43,10 @@ def run(args: argparse.Namespace) -> int:
     from .tracks import SessionTracks
 
     d = Path(args.dir)
-    log = d / "session.mcap" if d.is_dir() else d
-    if d.is_file() and d.suffix == ".mcap":
-        d = d.parent
+    if d.is_file():  # DIR/session.mcap given
+        log, d = d, d.parent
+    else:
+        log = d / "session.mcap"
     if not log.exists():
         raise UserError(f"no session log here (expected {log}); run `stargazer run --out {d}` first")
     try:
