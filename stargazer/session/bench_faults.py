@@ -24,11 +24,13 @@ from pathlib import Path
 
 def run_case(case, scenario: str = "smoke", duration: float | None = None, seed: int = 0, out=None,
              tree: str = "trees/stargazer.yaml") -> dict:
-    """One take with ``case`` injected (``case=None``: the clean take); returns its row."""
+    """One take with ``case`` injected (a FaultCase, a list of them applied together, or None for
+    the clean take); returns its row.  The session itself is ``row["session"]``."""
     from .cli_run import resolve_tree
     from .session import SessionConfig, build_session
     from .sources import ScenarioSource
 
+    cases = [] if case is None else list(case) if isinstance(case, (list, tuple)) else [case]
     tmp = None
     if out is None:
         tmp = tempfile.TemporaryDirectory(prefix="stargazer-fault-")
@@ -36,46 +38,49 @@ def run_case(case, scenario: str = "smoke", duration: float | None = None, seed:
     cfg = SessionConfig(tree=str(resolve_tree(tree)), out=Path(out), video=False, timeline=False, progress=False,
                         scenario_name=scenario, duration=duration, seed=seed)
     source = ScenarioSource(scenario, seed=seed)
-    if case is not None and case.stage == "source":
-        source = case.make(source)
+    for c in cases:
+        if c.stage == "source":
+            source = c.make(source)
     session = build_session(cfg, source=source)
-    if case is not None and case.stage == "planner":
-        session.planner = case.make(session.planner)
-    elif case is not None and case.stage == "backend":
-        session.backend = case.make(session.backend)
-        session.backend.clock = lambda: session.t_now
-    elif case is not None and case.stage == "director":
-        session.director = case.make(session.director)
+    for c in cases:
+        if c.stage == "planner":
+            session.planner = c.make(session.planner)
+        elif c.stage == "backend":
+            session.backend = c.make(session.backend)
+            session.backend.clock = lambda: session.t_now
+        elif c.stage == "director":
+            session.director = c.make(session.director)
     escaped, error = 0, None
     t0 = time.perf_counter()
     result = None
     try:
         result = session.run()
-    except Exception as err:  # what the fault must never do
+    except Exception as err:  # what a fault must never do
         escaped, error = 1, "".join(traceback.format_exception_only(type(err), err)).strip()
     wall = time.perf_counter() - t0
-    row = {"fault": case.name if case is not None else "none (clean take)", "exceptions_escaped": escaped,
-           "error": error, "wall_s": round(wall, 2)}
+    name = " + ".join(c.name for c in cases) if cases else "none (clean take)"
+    row = {"fault": name, "exceptions_escaped": escaped, "error": error, "wall_s": round(wall, 2)}
     if result is not None:
         m = result.metrics
-        after = case.after if case is not None else 0.0
-        planner = session.records["/planner"]
-        ok_after = sum(1 for p in planner if p["t"] > after + 0.5 and p["status"] == "ok")
-        shots_after = sum(1 for c in session.records["/cues"] if c["t"] > after + 0.5)
+        after = max((c.after for c in cases), default=0.0)
+        ok_after = sum(1 for p in session.records["/planner"] if p["t"] > after + 0.5 and p["status"] == "ok")
+        ticks_after = sum(1 for c in session.records["/cues"] if c["t"] > after + 0.5)
         row.update({
             "limit_violations": sum(m["limits"].values()),
             "limits": m["limits"],
             "exceptions_caught": m.get("exceptions_caught", 0),
+            "errors_by_stage": m.get("errors_by_stage", {}),
             "recoveries": m["recoveries"],
             "recoveries_by_reason": m["recoveries_by_reason"],
             "gate_blocked": m.get("gate_blocked", 0),
             "dropped_joints": m.get("dropped_joints", 0),
             "agreement": m.get("agreement"),
             "take_continued": bool(result.completed and not m.get("arm_stopped_at_end")
-                                   and ok_after > 0 and shots_after > 0),
+                                   and ok_after > 0 and ticks_after > 0),
         })
     else:
         row.update({"limit_violations": None, "take_continued": False})
+    row["session"] = session
     if tmp is not None:
         tmp.cleanup()
     return row
@@ -100,6 +105,7 @@ def run(args) -> int:
     print("-" * len(head))
     for case in cases:
         row = run_case(case, scenario=args.scenario, duration=args.duration, tree=args.tree)
+        row.pop("session", None)
         rows.append(row)
         agree = row.get("agreement")
         print(f"{row['fault']:28s}{_s(row.get('limit_violations')):>11s}{row['exceptions_escaped']:>9d}"

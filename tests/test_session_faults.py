@@ -1,0 +1,113 @@
+"""Fault injection on short takes: zero limit violations, nothing escapes, the take goes on.
+
+Faults are combined into a few takes (each at its own time) to keep the suite short; every
+fault's own effect is asserted, so a fault that silently did nothing would fail the test.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from stargazer.session.bench_faults import run_case
+from stargazer.session.faults import (Corrupt, Dropout, FailingBackend, FailingDirector, FailingPlanner, FaultCase,
+                                      Shuffle, fault_cases)
+
+pytestmark = pytest.mark.slow
+
+
+def _healthy(row):
+    assert row["exceptions_escaped"] == 0, row["error"]
+    assert row["limit_violations"] == 0, row["limits"]
+    assert row["take_continued"]
+
+
+def _stops(session, reason, t0, t1):
+    return [e for e in session.events if e["kind"] == "stop" and e.get("reason") == reason and t0 <= e["t"] < t1]
+
+
+def _resumed_after(session, t):
+    return any(e["kind"] == "resume" and e["t"] >= t for e in session.events)
+
+
+def test_sensor_faults_dropouts_nan_range_reorder_duplicate():
+    w = {}
+
+    def keep(key, wrapper):
+        w[key] = wrapper
+        return wrapper
+
+    cases = [
+        FaultCase("dropout 0.1 s", "source", lambda s: keep("short", Dropout(s, 1.5, 0.1)), 1.6),
+        FaultCase("NaN", "source", lambda s: keep("nan", Corrupt(s, 2.5, 1.0, "nan")), 3.5),
+        FaultCase("range", "source", lambda s: keep("range", Corrupt(s, 4.0, 1.0, "range")), 5.0),
+        FaultCase("shuffle", "source", lambda s: keep("shuffle", Shuffle(s, 5.5, 2.0, seed=3)), 7.5),
+        FaultCase("dropout 1 s", "source", lambda s: keep("long", Dropout(s, 8.0, 1.0)), 9.0),
+    ]
+    row = run_case(cases, duration=11.0)
+    _healthy(row)
+    s = row["session"]
+    assert w["short"].dropped >= 2 and w["long"].dropped >= 25
+    assert w["nan"].corrupted >= 25 and w["range"].corrupted >= 25
+    assert w["shuffle"].reordered > 0 and w["shuffle"].duplicated > 0
+    assert row["dropped_joints"] >= 2 * 25  # bad joints never reached the detectors
+    assert s.detector.ignored > 0  # late and duplicated frames were dropped by the detector
+    # a 0.1 s gap is bridged; a 1 s gap stops the arm (jerk-limited) and it resumes
+    assert not [e for e in s.events if e["kind"] == "stop" and e["t"] < 8.0]
+    assert len(_stops(s, "watchdog", 8.0, 9.0)) == 1 and _resumed_after(s, 9.0)
+
+
+def test_long_sensor_dropout_stops_and_resumes():
+    row = run_case(FaultCase("dropout 5 s", "source", lambda s: Dropout(s, 1.5, 5.0), 6.5), duration=8.0)
+    _healthy(row)
+    s = row["session"]
+    stop = _stops(s, "watchdog", 1.5, 6.5)
+    assert len(stop) == 1 and "cues" in stop[0]["message"]
+    assert _resumed_after(s, 6.5) and not s.smoother.stopped
+
+
+def test_planner_and_director_faults():
+    w = {}
+
+    def keep(key, wrapper):
+        w[key] = wrapper
+        return wrapper
+
+    cases = [  # the raising wrapper innermost, so every wrapper sees every cycle
+        FaultCase("raise", "planner", lambda p: keep("raise", FailingPlanner(p, 60, 5, "raise")), 6.5),
+        FaultCase("fail 3", "planner", lambda p: keep("f3", FailingPlanner(p, 15, 3, "fail")), 1.8),
+        FaultCase("fail 20", "planner", lambda p: keep("f20", FailingPlanner(p, 30, 20, "fail")), 5.0),
+        FaultCase("nan", "planner", lambda p: keep("nan", FailingPlanner(p, 75, 5, "nan")), 8.0),
+        FaultCase("director", "director", lambda d: keep("dir", FailingDirector(d, 270, 30)), 10.0),
+    ]
+    row = run_case(cases, duration=11.5)
+    _healthy(row)
+    s = row["session"]
+    assert [w[k].injected for k in ("raise", "f3", "f20", "nan")] == [5, 3, 20, 5]
+    statuses = [p["status"] for p in s.records["/planner"]]
+    assert statuses.count("fallback") >= 23 and statuses.count("invalid") == 5
+    assert row["errors_by_stage"]["planner"] == 5 and row["errors_by_stage"]["director"] == 30
+    # 3 failed cycles ride on the planner's own fallback; 2 s of failures stop the arm until it recovers
+    assert not _stops(s, "watchdog", 1.5, 2.5)
+    planner_stop = _stops(s, "watchdog", 3.0, 5.0)
+    assert len(planner_stop) == 1 and "planner" in planner_stop[0]["message"] and _resumed_after(s, 5.0)
+    director_stop = _stops(s, "watchdog", 9.0, 10.0)
+    assert len(director_stop) == 1 and "director" in director_stop[0]["message"] and _resumed_after(s, 10.0)
+
+
+def test_backend_raising_stops_recovers_and_resyncs():
+    cases = [FaultCase("backend 0.3 s", "backend", lambda b: FailingBackend(b, 2.0, 0.3), 2.3),
+             FaultCase("backend 1 s", "backend", lambda b: FailingBackend(b, 4.5, 1.0), 5.5)]
+    row = run_case(cases, duration=7.0)
+    _healthy(row)
+    s = row["session"]
+    assert len(_stops(s, "backend", 2.0, 2.3)) == 1 and len(_stops(s, "backend", 4.5, 5.5)) == 1
+    recovers = [e["t"] for e in s.events if e["kind"] == "recover"]
+    assert len(recovers) == 2 and 2.3 <= recovers[0] < 2.4 and 5.5 <= recovers[1] < 5.6
+    assert _resumed_after(s, 5.5) and row["errors_by_stage"]["backend"] > 10
+
+
+def test_the_benchmark_covers_every_fault_of_the_issue():
+    names = " | ".join(c.name for c in fault_cases())
+    for word in ("dropout 0.1 s", "dropout 5 s", "NaN", "out-of-range", "reorder + duplicate", "solver fails",
+                 "planner raises", "backend raises"):
+        assert word in names
