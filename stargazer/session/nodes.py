@@ -848,8 +848,8 @@ class RobotNode:
             return
         mon.observe_batch(np.array(batch_q))
         if self.log is not None:
-            self.log.write("/robot/command", {"t": round(self.t, 6), "dt": DT, "q": np.round(np.array(batch_q), 6).tolist(),
-                                              "dq": np.round(np.array(batch_dq), 6).tolist()})
+            self.log.write("/robot/command", {"t": round(self.t, 6), "dt": DT, "q": np.round(np.array(batch_q), 9).tolist(),
+                                              "dq": np.round(np.array(batch_dq), 9).tolist()})
 
     def summary(self) -> dict:
         def pct(xs, p):
