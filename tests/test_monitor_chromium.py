@@ -257,3 +257,13 @@ def test_buttons_send_the_right_controls(browser):
     finally:
         page.close()
         mon.stop()
+
+
+def test_camera_only_view_for_the_instructor(live):
+    mon, sess, page = live
+    page.goto(mon.url + "?view=camera")
+    page.wait_for_function("document.getElementById('frame').naturalWidth === 160")
+    assert page.is_visible("#frame") and page.is_visible("#point-left") and page.is_visible("#shot-icon")
+    assert not page.is_visible("#tree") and not page.is_visible("#btn-step") and not page.is_visible("header")
+    box = page.locator("#camera").bounding_box()
+    assert box["width"] >= 1270 and box["height"] >= 890  # fills the 1280x900 window

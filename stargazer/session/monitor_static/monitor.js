@@ -337,6 +337,10 @@
     if (ev.key === "s") $("btn-step").click();
   });
 
+  // ?view=camera: only the camera preview and its widgets, full window (the display that faces
+  // the instructor, paper sec. 4.3); the default view is the producer's, with tree and controls
+  if (new URLSearchParams(location.search).get("view") === "camera") document.body.classList.add("camera-only");
+
   $("cue-window").textContent = CUE_WINDOW_S;
   setInterval(drawCues, 500);
   connect();
