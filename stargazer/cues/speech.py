@@ -52,6 +52,9 @@ class Embedder:
 
     #: hidden-state layers whose mean-pooled tokens form the features (0 = embeddings)
     LAYERS: tuple[int, ...] = (6, 4)
+    #: torch threads for a forward pass (restored afterwards).  One thread is ~10x faster than
+    #: two for a single sentence on a loaded 2-core machine (no spin-waiting between threads).
+    THREADS: int = 1
 
     def __init__(self) -> None:
         os.environ.setdefault("HF_HUB_OFFLINE", "1")
@@ -80,6 +83,18 @@ class Embedder:
     def _pooled(self, texts: Sequence[str], layers: Sequence[int]) -> list[np.ndarray]:
         torch = self._torch
         out: list[list[np.ndarray]] = [[] for _ in layers]
+        prev = torch.get_num_threads()
+        if self.THREADS and prev != self.THREADS and len(texts) <= 8:
+            torch.set_num_threads(self.THREADS)
+        try:
+            self._forward(texts, layers, out)
+        finally:
+            if torch.get_num_threads() != prev:
+                torch.set_num_threads(prev)
+        return [np.concatenate(o).astype(np.float32) for o in out]
+
+    def _forward(self, texts, layers, out) -> None:
+        torch = self._torch
         for i in range(0, len(texts), 64):
             enc = self._tokenizer(list(texts[i:i + 64]), padding=True, truncation=True, max_length=self._max_len,
                                   return_tensors="pt")
@@ -89,7 +104,6 @@ class Embedder:
                 for j, layer in enumerate(layers):
                     pooled = (hidden[layer] * mask).sum(1) / mask.sum(1).clamp(min=1e-9)
                     out[j].append(torch.nn.functional.normalize(pooled, p=2, dim=1).numpy())
-        return [np.concatenate(o).astype(np.float32) for o in out]
 
     def embed(self, texts: Sequence[str]) -> np.ndarray:
         """Standard all-MiniLM-L6-v2 sentence embeddings, (N, 384), L2-normalised."""

@@ -27,6 +27,8 @@ Evaluation, both on sentences the head never saw:
   only with the shipped head: the honest figure.
 
 The L2 strength and ``min_confidence`` are chosen on the family-grouped folds only.
+Next to the head, the same sentences rebuild the ASR's instructor language model
+(:func:`stargazer.cues.asr.build_lm`).
 Deterministic: the fit is a convex L-BFGS problem from zeros.
 """
 
@@ -142,6 +144,12 @@ def train_speech(data: str | Path | None = None, out_path: str | Path | None = D
     clf.info = dict(report)
     report["errors"] = errors
     if out_path is not None:
+        from .asr import build_lm
+
+        out_dir = Path(out_path).parent
+        out_dir.mkdir(parents=True, exist_ok=True)
+        report["asr_lm"] = build_lm([r.sentence for r in rows], out_dir / "instructor_lm.txt",
+                                    out_dir / "instructor_dict.txt")
         clf.save(out_path)
         report["weights"] = str(out_path)
         report["weights_bytes"] = Path(out_path).stat().st_size

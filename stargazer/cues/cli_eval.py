@@ -1,0 +1,92 @@
+"""``stargazer eval pointing FILE.csv`` / ``stargazer eval speech FILE.tsv``: score the shipped models.
+
+::
+
+    stargazer eval pointing ../shared/data/hand_landmarks/pointing.csv
+    {"precision": 0.998, "recall": 0.99, "f1": 0.994, "threshold": 0.85,
+     "confusion": {"tp": ..., "fp": ..., "fn": ..., "tn": ...}, "rows": 4101}
+    stargazer eval speech sentences.tsv        # header: label<TAB>sentence (family optional)
+    {"classes": {"tight": {"precision": ..., "recall": ...}, ...}, "median_latency_ms": 7.1, ...}
+
+JSON goes to stdout.  A malformed file (missing column, bad label, non-numeric value,
+wrong number of fields) prints ``file:line:col: message`` and exits 2.  ``--errors`` also
+lists the misclassified rows.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="model", metavar="MODEL", required=True)
+    p = sub.add_parser("pointing", help="pointing classifier on a landmark CSV (format of shared/data/hand_landmarks/pointing.csv)")
+    p.add_argument("file", metavar="FILE.csv")
+    p.add_argument("--threshold", type=float, help="confidence threshold (default: the model's operating threshold)")
+    p.add_argument("--weights", metavar="PATH", help="weights to evaluate (default: the shipped model)")
+    p.add_argument("--errors", action="store_true", help="list misclassified rows (CSV line numbers)")
+    s = sub.add_parser("speech", help="speech-intent classifier on a TSV with columns label, sentence")
+    s.add_argument("file", metavar="FILE.tsv")
+    s.add_argument("--errors", action="store_true", help="list misclassified sentences")
+
+
+def _eval_pointing(args) -> dict:
+    from ..errors import UserError
+    from .pointing import PointingClassifier, read_pointing_csv
+
+    Xn, y = read_pointing_csv(args.file)
+    clf = PointingClassifier.load(args.weights) if args.weights else PointingClassifier.load_default()
+    thr = clf.threshold if args.threshold is None else args.threshold
+    if not 0.0 <= thr <= 1.0:
+        raise UserError(f"--threshold must be in [0, 1], got {thr}")
+    t0 = time.perf_counter()
+    p = clf.confidence_normalised(Xn)
+    dt = time.perf_counter() - t0
+    pred = p >= thr
+    tp = int((pred & (y == 1)).sum())
+    fp = int((pred & (y == 0)).sum())
+    fn = int((~pred & (y == 1)).sum())
+    tn = int((~pred & (y == 0)).sum())
+    precision = tp / (tp + fp) if tp + fp else 1.0
+    recall = tp / (tp + fn) if tp + fn else 1.0
+    f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
+    out = {"file": args.file, "rows": int(len(y)), "threshold": thr, "precision": precision, "recall": recall, "f1": f1,
+           "confusion": {"tp": tp, "fp": fp, "fn": fn, "tn": tn}, "us_per_row": 1e6 * dt / len(y)}
+    if args.errors:
+        out["errors"] = [{"line": int(i) + 2, "label": int(y[i]), "confidence": float(p[i])}
+                         for i in range(len(y)) if pred[i] != bool(y[i])]
+    return out
+
+
+def _eval_speech(args) -> dict:
+    import numpy as np
+
+    from .speech import INTENTS, IntentClassifier, per_class_scores, read_speech_tsv
+
+    rows = read_speech_tsv(args.file)          # validate before loading the model
+    clf = IntentClassifier.load_default()
+    clf.classify("warm up")
+    pred, lat = [], []
+    for r in rows:
+        t0 = time.perf_counter()
+        pred.append(clf.classify(r.sentence))
+        lat.append(1e3 * (time.perf_counter() - t0))
+    truth = [r.label for r in rows]
+    out = {"file": args.file, "sentences": len(rows), "classes": per_class_scores(truth, pred),
+           "accuracy": float(np.mean([a == b for a, b in zip(truth, pred)])),
+           "median_latency_ms": float(np.median(lat)), "p95_latency_ms": float(np.percentile(lat, 95)),
+           "confusion": {t: {p: sum(1 for a, b in zip(truth, pred) if a == t and b == p) for p in INTENTS} for t in INTENTS}}
+    if args.errors:
+        out["errors"] = [{"line": r.line, "label": r.label, "predicted": p, "sentence": r.sentence}
+                         for r, p in zip(rows, pred) if p != r.label]
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    out = _eval_pointing(args) if args.model == "pointing" else _eval_speech(args)
+    json.dump(out, sys.stdout, indent=2)
+    sys.stdout.write("\n")
+    return 0

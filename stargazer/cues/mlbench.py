@@ -1,0 +1,218 @@
+"""Figures of the cue models for ``stargazer bench cues``, each beside the prototype's.
+
+::
+
+    from stargazer.cues import mlbench
+    mlbench.classifier_figures()   # pointing P/R (CV, stored at training) + per-frame latency
+    mlbench.speech_figures()       # intent P/R on held-out sentences + latency per transcript
+    mlbench.asr_figures()          # espeak-ng -> pocketsphinx word accuracy and intent accuracy
+    for row in mlbench.table(figs): print(row)
+
+Every function returns ``{"title": str, "rows": [{"metric", "baseline", "ours", "note"}], ...}``
+plus details.  Baselines are the paper's numbers (pointing P 91.2 % R 86.6 %; speech tight
+P 90.0 % R 87.8 %, high P 94.1 % R 88.9 %, 2.4 s from speech to intent, cloud services).
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+PAPER = {
+    "pointing": {"precision": 0.912, "recall": 0.866},
+    "speech": {"tight": {"precision": 0.900, "recall": 0.878}, "high": {"precision": 0.941, "recall": 0.889},
+               "latency_ms": 2400.0},
+}
+
+#: sentences synthesised for the ASR figure: 20 unseen sentences (from the holdout/final files)
+ASR_SENTENCES: tuple[tuple[str, str], ...] = (
+    ("tight", "take a closer look at the spoke nipple"),
+    ("tight", "can you zoom in on the nozzle of the printer"),
+    ("tight", "look more closely at the brush tip"),
+    ("tight", "watch very carefully where my thumb goes"),
+    ("tight", "we need to get in close to see the layer lines"),
+    ("tight", "zoom in this part is tricky"),
+    ("tight", "take a good close look at the joint"),
+    ("high", "show the garden bed from above"),
+    ("high", "look at the whole table from above"),
+    ("high", "see the puzzle from the top"),
+    ("high", "let's look down at the print from above"),
+    ("high", "an overhead shot shows every part at once"),
+    ("high", "a top view of the plate please"),
+    ("high", "go high and look down at the board"),
+    ("none", "close the valve and pump the tire"),
+    ("none", "put the seedlings on the top shelf"),
+    ("none", "now we add some soil"),
+    ("none", "close the drawer when you are done"),
+    ("none", "set the blender to high speed"),
+    ("none", "fold the dough and let it rest"),
+)
+
+
+def _row(metric, baseline, ours, note=""):
+    return {"metric": metric, "baseline": baseline, "ours": ours, "note": note}
+
+
+def _latency(fn, items, repeat: int = 1) -> tuple[float, float]:
+    lat = []
+    for _ in range(repeat):
+        for it in items:
+            t0 = time.perf_counter()
+            fn(it)
+            lat.append(1e3 * (time.perf_counter() - t0))
+    return float(np.median(lat)), float(np.percentile(lat, 95))
+
+
+def classifier_figures() -> dict:
+    """Pointing classifier: cross-validated P/R stored by ``stargazer train pointing``, plus a
+    check of the shipped weights on the whole CSV and the per-frame inference latency."""
+    from .pointing import PointingClassifier, read_pointing_csv
+    from .train_pointing import DEFAULT_CSV, pr_at
+
+    clf = PointingClassifier.load_default()
+    cv = clf.info.get("cv", {})
+    shuf = cv.get("shuffled", {}).get("at_threshold", {})
+    clus = cv.get("clustered", {}).get("at_threshold", {})
+    out = {"title": f"pointing classifier (threshold {clf.threshold:.2f})", "threshold": clf.threshold,
+           "threshold_reason": clf.info.get("threshold_reason"), "cv": cv}
+    rows = [
+        _row("precision, shuffled CV", PAPER["pointing"]["precision"], shuf.get("precision"),
+             f"stratified shuffled {clf.info.get('folds', '?')}-fold, out-of-fold"),
+        _row("recall, shuffled CV", PAPER["pointing"]["recall"], shuf.get("recall"), ""),
+        _row("precision, clustered CV", PAPER["pointing"]["precision"], clus.get("precision"),
+             "near-duplicate frames held out together"),
+        _row("recall, clustered CV", PAPER["pointing"]["recall"], clus.get("recall"), ""),
+    ]
+    if Path(DEFAULT_CSV).exists():
+        Xn, y = read_pointing_csv(DEFAULT_CSV)
+        full = pr_at(clf.confidence_normalised(Xn), y, clf.threshold)
+        out["shipped_on_csv"] = full
+        rows.append(_row("precision, shipped on whole CSV", None, full["precision"], "training data: not a test figure"))
+        rows.append(_row("recall, shipped on whole CSV", None, full["recall"], ""))
+        frames = [Xn[i] * 400 + 300 for i in range(0, len(Xn), max(1, len(Xn) // 300))]
+        clf.confidence(frames[0])
+        med, p95 = _latency(clf.confidence, frames)
+        out["latency_ms"] = {"median": med, "p95": p95}
+        rows.append(_row("latency per hand [ms], median", None, med, f"p95 {p95:.3f} ms, numpy"))
+    out["rows"] = rows
+    return out
+
+
+def speech_figures() -> dict:
+    """Speech intent on sentences the head never trained on, and transcript -> intent latency."""
+    from .speech import INTENTS, IntentClassifier, per_class_scores, read_speech_tsv
+    from .train_speech import DEFAULT_TEST_FILES
+
+    clf = IntentClassifier.load_default()
+    clf.classify("warm up")
+    out: dict = {"title": "speech intent (MiniLM + logistic head)", "family_cv": clf.info.get("family_cv"), "files": {}}
+    rows = []
+    fcv = clf.info.get("family_cv") or {}
+    for c in ("tight", "high"):
+        if c in fcv:
+            rows.append(_row(f"{c} P / R, family-grouped CV", PAPER["speech"][c]["precision"], fcv[c]["precision"],
+                             f"R {fcv[c]['recall']:.3f} vs paper {PAPER['speech'][c]['recall']:.3f}; unseen phrasings"))
+    all_sentences: list[str] = []
+    for name, path in DEFAULT_TEST_FILES.items():
+        rs = read_speech_tsv(path)
+        pred = clf.classify_batch([r.sentence for r in rs])
+        sc = per_class_scores([r.label for r in rs], pred)
+        out["files"][name] = sc
+        all_sentences += [r.sentence for r in rs]
+        for c in ("tight", "high"):
+            rows.append(_row(f"{c} P / R, {Path(path).name}", PAPER["speech"][c]["precision"], sc[c]["precision"],
+                             f"R {sc[c]['recall']:.3f} vs paper {PAPER['speech'][c]['recall']:.3f}"))
+    med, p95 = _latency(clf.classify, all_sentences)
+    out["latency_ms"] = {"median": med, "p95": p95, "sentences": len(all_sentences)}
+    rows.append(_row("transcript -> intent [ms], median", PAPER["speech"]["latency_ms"], med,
+                     f"p95 {p95:.1f} ms; paper's 2.4 s includes cloud speech-to-text"))
+    out["rows"] = rows
+    out["classes"] = list(INTENTS)
+    return out
+
+
+def word_errors(ref: str, hyp: str) -> tuple[int, int]:
+    """(word edit distance, reference length), case- and punctuation-insensitive."""
+    def words(s):
+        return re.findall(r"[a-z0-9']+", s.lower().replace("-", " "))
+
+    r, h = words(ref), words(hyp)
+    d = list(range(len(h) + 1))
+    for i, rw in enumerate(r, 1):
+        prev, d[0] = d[0], i
+        for j, hw in enumerate(h, 1):
+            cur = min(d[j] + 1, d[j - 1] + 1, prev + (rw != hw))
+            prev, d[j] = d[j], cur
+    return d[len(h)], len(r)
+
+
+def synthesise(text: str, path: str | Path, voice: str = "en-us", speed: int = 140) -> Path:
+    """espeak-ng -> WAV (22.05 kHz mono); raises FileNotFoundError without espeak-ng."""
+    exe = shutil.which("espeak-ng")
+    if exe is None:
+        raise FileNotFoundError("espeak-ng not found (Debian package espeak-ng)")
+    subprocess.run([exe, "-v", voice, "-s", str(speed), "-w", str(path), text], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=60)
+    return Path(path)
+
+
+def asr_figures(sentences=ASR_SENTENCES, lms=("instructor", "general")) -> dict:
+    """espeak-ng speech -> pocketsphinx -> intent: word accuracy and intent accuracy per LM."""
+    from .asr import transcribe_wav
+    from .speech import IntentClassifier
+
+    if shutil.which("espeak-ng") is None:
+        return {"title": "ASR on synthetic speech", "available": False,
+                "reason": "espeak-ng not installed (Debian package espeak-ng)", "rows": []}
+    clf = IntentClassifier.load_default()
+    text_ok = sum(clf.classify(s) == lab for lab, s in sentences)
+    out: dict = {"title": "ASR on espeak-ng speech (pocketsphinx)", "available": True, "sentences": len(sentences),
+                 "intent_accuracy_on_text": text_ok / len(sentences), "lms": {}}
+    rows = [_row("intent accuracy, true text", None, text_ok / len(sentences), "upper bound for the pipeline")]
+    with tempfile.TemporaryDirectory() as tmp:
+        wavs = [synthesise(s, Path(tmp) / f"s{i}.wav") for i, (_, s) in enumerate(sentences)]
+        for lm in lms:
+            errs = n = ok = 0
+            t0 = time.perf_counter()
+            samples = []
+            for (lab, s), wav in zip(sentences, wavs):
+                hyp = " ".join(u.text for u in transcribe_wav(wav, lm=lm))
+                e, k = word_errors(s, hyp)
+                errs, n = errs + e, n + k
+                pred = clf.classify(hyp)
+                ok += pred == lab
+                samples.append({"said": s, "heard": hyp, "label": lab, "intent": pred})
+            secs = (time.perf_counter() - t0) / len(sentences)
+            out["lms"][lm] = {"word_accuracy": 1 - errs / n, "wer": errs / n, "intent_accuracy": ok / len(sentences),
+                              "seconds_per_sentence": secs, "samples": samples}
+            rows.append(_row(f"word accuracy ({lm} LM)", None, 1 - errs / n, f"WER {errs / n:.2f}"))
+            rows.append(_row(f"intent accuracy, speech ({lm} LM)", None, ok / len(sentences),
+                             f"{secs:.2f} s decode per sentence"))
+    out["rows"] = rows
+    return out
+
+
+def table(figs: dict) -> list[str]:
+    """Printable lines: metric, baseline, ours, note."""
+    def fmt(v):
+        if v is None:
+            return "-"
+        return f"{v:.3f}" if isinstance(v, float) and abs(v) < 10 else (f"{v:.0f}" if isinstance(v, float) else str(v))
+
+    lines = [figs["title"], f"  {'metric':44s} {'baseline':>9s} {'ours':>9s}  note"]
+    for r in figs.get("rows", []):
+        lines.append(f"  {r['metric']:44s} {fmt(r['baseline']):>9s} {fmt(r['ours']):>9s}  {r['note']}")
+    if figs.get("available") is False:
+        lines.append(f"  (skipped: {figs.get('reason')})")
+    return lines
+
+
+if __name__ == "__main__":  # pragma: no cover
+    for f in (classifier_figures(), speech_figures(), asr_figures()):
+        print("\n".join(table(f)))
