@@ -114,6 +114,11 @@ def run(args) -> int:
               flush=True)
         if row.get("error"):
             print(f"    escaped: {row['error']}", file=sys.stderr)
+    if not args.only or args.only in "zenoh peer disconnect":  # the multi-machine fault (stargazer node)
+        from .node_faults import print_row, zenoh_fault_row
+
+        rows.append(zenoh_fault_row())
+        print_row(rows[-1])
     bad = [r for r in rows if r["exceptions_escaped"] or r.get("limit_violations") or not r["take_continued"]]
     print(f"\n{len(rows) - len(bad)}/{len(rows)} takes with zero violations, no escaped exception, and the take going on")
     if getattr(args, "json", None):

@@ -143,10 +143,11 @@ def run(args) -> int:
                 return 130
             shots = result.records.get("/director/shot", [])
             print(f"director: {result.metrics.get('duration_s', 0):.2f} s, {len(shots)} shot decisions, "
-                  f"{node.planner_seq()} plans published, source {dict(node.source.stats)}", file=sys.stderr)
+                  f"{node.planner_seq()} plans published, frames {dict(node.source.stats)}, sensors->director "
+                  f"latency {node.source.latency_ms()} ms", file=sys.stderr)
             if args.out:
                 print(f"director: log in {Path(args.out) / 'session.mcap'}", file=sys.stderr)
-            return 0 if result.completed else 130
+            return 0 if result.completed or args.live else 130  # a live take ends with Ctrl-C / SIGTERM
         if role == "robot":
             node = nodes.RobotNode(bus, backend, config=nodes.RobotConfig(plan_timeout=args.plan_timeout,
                                                                           resume_after=args.resume_after),

@@ -258,6 +258,8 @@ class BusSource:
         self.polled = False
         self.ended = False
         self.last_sent: float | None = None
+        #: sensors publish -> director receipt (s), the latest few thousand frames
+        self.latency: collections.deque = collections.deque(maxlen=5000)
         bus.subscribe("instructor", self._on_frame)
         bus.subscribe("clock", self._on_clock)
 
@@ -273,8 +275,11 @@ class BusSource:
         except (KeyError, TypeError, ValueError):
             self.stats["dropped_malformed"] += 1
             return
+        sent = msg.get("sent")
+        if isinstance(sent, (int, float)):
+            self.latency.append(_now() - float(sent))
         with self._cv:
-            self._frames.append((run, seq, tp, state, msg.get("sent")))
+            self._frames.append((run, seq, tp, state, sent))
             self._seen[run] = max(self._seen.get(run, 0), seq)
             self.stats["received"] += 1
             self._cv.notify_all()
@@ -378,6 +383,13 @@ class BusSource:
                 self._cv.wait(0.1)
             return dict(next(iter(self._clock.values())))
 
+    def latency_ms(self) -> dict:
+        """p50 / p95 of the sensors -> director frame latency, in ms (None before any frame)."""
+        xs = np.asarray(self.latency, float) * 1000.0
+        if not len(xs):
+            return {"p50": None, "p95": None}
+        return {"p50": round(float(np.percentile(xs, 50)), 3), "p95": round(float(np.percentile(xs, 95)), 3)}
+
     def truth(self, t: float):
         return None
 
@@ -436,6 +448,7 @@ class PublishingPlanner:
         self.session = None
         self.seq = 0
         self.resyncs = 0
+        self._last_src = None
 
     def __getattr__(self, name):
         return getattr(self.inner, name)
@@ -475,10 +488,15 @@ class PublishingPlanner:
             return
         self.seq += 1
         sm = getattr(self.session, "smoother", None)
+        src_sent = getattr(self.source, "last_sent", None)
+        if src_sent == self._last_src:
+            src_sent = None  # no new frame since the previous plan: no sensors -> command latency
+        else:
+            self._last_src = src_sent
         self.bus.publish("plan", {
             "t": float(t), "seq": self.seq, "q": np.asarray(res.q, float).tolist(), "dq": np.asarray(res.dq, float).tolist(),
             "dt": float(res.dt), "status": res.status, "hold": bool(sm is not None and sm.stopped),
-            "sent": _now(), "src_sent": getattr(self.source, "last_sent", None),
+            "sent": _now(), "src_sent": src_sent,
         })
 
 

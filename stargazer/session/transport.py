@@ -31,6 +31,10 @@ TOPICS: dict[str, str] = {
     "robot/state": "robot -> director, monitor: {t, q, dq} at 100 Hz",
     "control": "monitor -> director: {kind: pause|step|inject|reload, ...}",
     "heartbeat": "every node: {node, t} at 2 Hz (liveness; the watchdog reads it)",
+    # added for the nodes (stargazer node ..., see NODES.md)
+    "clock": "sensors -> director: {t, seq, run, expected, duration[, end]} closes each director tick (lockstep)",
+    "tree": "director -> monitor: Director.tree_structure() at start, after reloads, and every 2 s",
+    "event": "director -> monitor: {t, kind, message} session events (stops, reloads, errors)",
 }
 
 Callback = Callable[[str, dict], None]
