@@ -178,3 +178,48 @@ def test_robot_node_brakes_when_plans_stop_and_resumes_when_they_return():
     assert sum(mon.counts.values()) == 0
     assert len(backend.q) > 1500 and np.ptp(np.array(backend.q)[:, 0]) > 0.05
     assert summary["latency_ms"]["plan_p50"] is not None and summary["latency_ms"]["plan_p50"] < 200
+
+
+def test_monitor_node_serves_bus_messages_and_publishes_its_controls():
+    import httpx
+
+    from stargazer.session.nodes import MonitorNode
+
+    bus = LocalBus()
+    controls = []
+    bus.subscribe("control", lambda tp, m: controls.append(m))
+    node = MonitorNode(bus, port=0, quiet=True)
+    stop = threading.Event()
+    th = threading.Thread(target=lambda: node.run(stop=stop))
+    th.start()
+    try:
+        assert _wait(lambda: node._started)
+        bus.publish("shot", {"t": 1.0, "shot": "point", "kind": "object", "modifiers": {}, "movement": "track"})
+        bus.publish("tick", {"t": 1.0, "statuses": {"root": "RUNNING"}, "blackboard_changes": {"shot": "point"}})
+        st = httpx.get(node.server.url + "state", timeout=5).json()
+        assert st["shot"]["kind"] == "object" and st["statuses"] == {"root": "RUNNING"}
+        assert httpx.post(node.server.url + "control", json={"kind": "inject", "cue": "raise_hand"}, timeout=5).status_code == 200
+        assert _wait(lambda: controls)
+        assert controls[0]["kind"] == "inject" and controls[0]["cue"] == "raise_hand"
+    finally:
+        stop.set()
+        th.join(10)
+
+
+def _wait(pred, timeout=5.0):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        if pred():
+            return True
+        time.sleep(0.02)
+    return False
+
+
+def test_node_command_reports_bad_input_without_a_traceback(capsys):
+    from stargazer.cli import main
+
+    assert main(["node", "director", "--tree", "no-such-tree.yaml"]) == 2
+    assert "no-such-tree.yaml: no such tree file" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        main(["node", "robot", "--connect", "127.0.0.1:7447"])
+    assert exc.value.code == 2 and "tcp/127.0.0.1:7447" in capsys.readouterr().err
