@@ -74,7 +74,9 @@ def _serve(address: str, authkey: bytes) -> None:
         backend.close()
     except Exception as err:
         conn.send(("error", f"{type(err).__name__}: {err}"))
-    conn.send(("done", frames))
+    import resource
+
+    conn.send(("done", frames, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0))
     conn.close()
 
 
@@ -84,6 +86,7 @@ class RenderWorker:
         self.errors: list[str] = []
         self._jpegs: list[tuple[int, bytes]] = []
         self.frames = 0
+        self.peak_rss_mb: float | None = None
         self.depth = depth
         self._outstanding = 0
         self._done = False
@@ -131,6 +134,7 @@ class RenderWorker:
             self.errors.append(msg[1])
         elif msg[0] == "done":
             self.frames = msg[1]
+            self.peak_rss_mb = msg[2] if len(msg) > 2 else None
             self._done = True
 
     def submit(self, index: int, t: float, q, truth: dict | None, fov_deg: float, info: dict,

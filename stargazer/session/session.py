@@ -587,7 +587,9 @@ class Session:
         outputs: dict[str, Path] = {"log": self.out / "session.mcap", "metrics": self.out / "metrics.json"}
         self.log = SessionLog(outputs["log"])
         self._err_counts: dict[str, int] = {}
-        duration = cfg.duration if cfg.duration is not None else self.source.duration
+        duration = self.source.duration
+        if cfg.duration is not None:
+            duration = cfg.duration if duration is None else min(cfg.duration, duration)
         if duration is None:
             duration = float("inf")
         started = time.time()
@@ -722,9 +724,11 @@ class Session:
         cfg = self.cfg
         self._flush_batch()
         frames = None
+        worker_rss = None
         if self.render_worker is not None:
             try:
                 frames = self.render_worker.close()
+                worker_rss = self.render_worker.peak_rss_mb
                 for e in self.render_worker.errors[:5]:
                     self._event(t_end, "error", f"render worker: {e}")
             except Exception as err:
@@ -749,7 +753,7 @@ class Session:
                 self._fault(t_end, "backend.close", err)
         extra = {
             "scenario": cfg.scenario_name, "tree": str(cfg.tree), "backend": cfg.backend, "planner_kind": cfg.planner,
-            "seed": cfg.seed, "video_frames": frames,
+            "seed": cfg.seed, "video_frames": frames, "render_worker_peak_rss_mb": worker_rss,
             "fps": cfg.fps if cfg.video else None, "exceptions_caught": self.exceptions,
             "errors_by_stage": dict(self._err_counts), "dropped_joints": self._dropped_joints,
             "gate_blocked": self.gate.blocked, "smoother_rejected": getattr(self.smoother, "rejected", 0),

@@ -1,0 +1,179 @@
+"""``stargazer bench session``: speed, memory and scores of whole takes, ours beside the baseline.
+
+Every take is a fresh ``stargazer run`` process (so peak memory is the take's own), in
+``--fast`` mode, one after the other:
+
+* **speed**: the longest bundled scenario without video and with 640x360 video at ``--fps``
+  (targets: >= 5x and >= 1x real time, peak RSS <= 1.5 GB, render worker included);
+* **scores**: every bundled scenario with our planner and with the paper's baseline planner
+  (``stargazer/planner/baseline.py``) in the same take otherwise (targets, ours: agreement
+  >= 0.9, zero limit violations, zero recoveries, action-shot framing error median <= 3 %).
+
+::
+
+    stargazer bench session                          # everything (about 10-20 min on 2 cores)
+    stargazer bench session --quick 60               # the first 60 s of each scenario
+    stargazer bench session --scenarios lego,smoke --no-video-run --json bench.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+TARGETS = {"rtf_no_video": 5.0, "rtf_video": 1.0, "rss_mb": 1536.0, "agreement": 0.9, "action_fe_p50": 0.03}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenarios", default="all", help="comma-separated bundled scenarios (default all)")
+    parser.add_argument("--quick", type=float, metavar="S", help="only the first S seconds of each scenario")
+    parser.add_argument("--fps", type=float, default=15.0, help="video frame rate of the video take (default 15)")
+    parser.add_argument("--no-video-run", action="store_true", help="skip the take with video")
+    parser.add_argument("--no-baseline", action="store_true", help="skip the baseline planner's takes")
+    parser.add_argument("--tree", default="trees/stargazer.yaml")
+    parser.add_argument("--keep", metavar="DIR", help="keep the takes' outputs under DIR")
+
+
+def take(scenario: str, out: Path, planner: str = "mpc", video: bool = False, fps: float = 15.0,
+         duration: float | None = None, tree: str = "trees/stargazer.yaml") -> dict:
+    """Run one take in a fresh process; its metrics.json plus the process's wall time."""
+    cmd = [sys.executable, "-m", "stargazer", "run", "--scenario", scenario, "--out", str(out), "--planner", planner,
+           "--fast", "--quiet", "--no-timeline", "--tree", tree]
+    cmd += ["--video", "--fps", str(fps), "--size", "640x360"] if video else ["--no-video"]
+    if duration:
+        cmd += ["--duration", str(duration)]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wall = time.perf_counter() - t0
+    mpath = out / "metrics.json"
+    if proc.returncode != 0 or not mpath.exists():
+        tail = "\n".join(proc.stderr.strip().splitlines()[-5:])
+        return {"error": f"exit {proc.returncode}: {tail}", "scenario": scenario, "planner": planner}
+    m = json.loads(mpath.read_text())
+    m["process_wall_s"] = round(wall, 2)
+    return m
+
+
+def _action_fe(m: dict) -> float | None:
+    return (m.get("kinds", {}).get("action") or {}).get("framing_error_p50")
+
+
+def _rss(m: dict) -> float:
+    return (m.get("peak_rss_mb") or 0.0) + (m.get("render_worker_peak_rss_mb") or 0.0)
+
+
+def _f(v, fmt="{:.3f}") -> str:
+    return "n/a" if v is None else fmt.format(v)
+
+
+def run(args) -> int:
+    from ..sim.scenario import Scenario, bundled_scenarios
+
+    names = bundled_scenarios() if args.scenarios == "all" else [s.strip() for s in args.scenarios.split(",") if s.strip()]
+    durations = {n: float(Scenario.load(n).duration) for n in names}
+    longest = max(names, key=lambda n: durations[n])
+    keep = Path(args.keep) if args.keep else None
+    tmp = tempfile.TemporaryDirectory(prefix="stargazer-bench-") if keep is None else None
+    root = keep or Path(tmp.name)
+    quick = args.quick
+    planners = ["mpc"] + ([] if args.no_baseline else ["baseline"])
+    print(f"stargazer bench session: scenarios {', '.join(names)}; speed on '{longest}' "
+          f"({durations[longest]:.0f} s{'' if not quick else f', first {quick:g} s'}); planners {', '.join(planners)}",
+          flush=True)
+
+    results: dict[str, dict] = {}
+    n_total = len(names) * len(planners) + (0 if args.no_video_run else 1)
+    k = 0
+    for name in [longest] + [n for n in names if n != longest]:
+        for planner in planners:
+            k += 1
+            print(f"  [{k}/{n_total}] {name} / {planner} ...", file=sys.stderr, flush=True)
+            results[f"{name}/{planner}"] = take(name, root / f"{name}-{planner}", planner, duration=quick, tree=args.tree)
+    if not args.no_video_run:
+        k += 1
+        print(f"  [{k}/{n_total}] {longest} / mpc with 640x360 video at {args.fps:g} fps ...", file=sys.stderr, flush=True)
+        results["video"] = take(longest, root / f"{longest}-video", "mpc", video=True, fps=args.fps,
+                                duration=quick, tree=args.tree)
+
+    # ---- speed table
+    print("\nSpeed and memory (fresh process per take, --fast)")
+    head = f"{'take':34s}{'session s':>10s}{'wall s':>8s}{'x real':>8s}{'target':>8s}{'peak RSS MB':>13s}"
+    print(head + "\n" + "-" * len(head))
+    speed_rows = [(f"{longest} ours, no video", results.get(f"{longest}/mpc"), TARGETS["rtf_no_video"])]
+    if "baseline" in planners:
+        speed_rows.append((f"{longest} baseline, no video", results.get(f"{longest}/baseline"), None))
+    if "video" in results:
+        speed_rows.append((f"{longest} ours, video 640x360@{args.fps:g}", results["video"], TARGETS["rtf_video"]))
+    for label, m, target in speed_rows:
+        if not m or "error" in m:
+            print(f"{label:34s}  failed: {m.get('error') if m else 'missing'}")
+            continue
+        print(f"{label:34s}{m['duration_s']:>10.1f}{m['wall_s']:>8.1f}{m['realtime_factor']:>8.2f}"
+              f"{'>= ' + format(target, 'g') if target else '':>8s}{_rss(m):>13.0f}")
+
+    # ---- score table
+    print("\nScores per scenario (ours | baseline)")
+    head = (f"{'scenario':12s}{'planner':>9s}{'agree':>8s}{'action fe p50':>15s}{'p95':>8s}{'violations':>11s}"
+            f"{'recov.':>7s}{'solve p50':>10s}{'p99 ms':>8s}{'fails':>7s}{'x real':>8s}")
+    print(head + "\n" + "-" * len(head))
+    ok = True
+    for name in names:
+        for planner in planners:
+            m = results.get(f"{name}/{planner}")
+            if not m or "error" in m:
+                print(f"{name:12s}{planner:>9s}  failed: {m.get('error') if m else 'missing'}")
+                ok = ok and planner != "mpc"
+                continue
+            act = m.get("kinds", {}).get("action") or {}
+            viol = sum(m["limits"].values())
+            p = m["planner"]
+            print(f"{name:12s}{planner:>9s}{_f(m.get('agreement')):>8s}{_f(act.get('framing_error_p50'), '{:.2%}'):>15s}"
+                  f"{_f(act.get('framing_error_p95'), '{:.1%}'):>8s}{viol:>11d}{m['recoveries']:>7d}"
+                  f"{_f(p.get('solve_ms_p50'), '{:.1f}'):>10s}{_f(p.get('solve_ms_p99'), '{:.1f}'):>8s}"
+                  f"{p.get('failures', 0):>7d}{m['realtime_factor']:>8.2f}")
+            if planner == "mpc":
+                good = ((m.get("agreement") or 0) >= TARGETS["agreement"] and viol == 0 and m["recoveries"] == 0
+                        and (_action_fe(m) if _action_fe(m) is not None else 1) <= TARGETS["action_fe_p50"])
+                ok = ok and good
+
+    # ---- targets
+    checks = []
+    m = results.get(f"{longest}/mpc") or {}
+    if "error" not in m and m:
+        checks.append((f"no video >= {TARGETS['rtf_no_video']:g}x real time", m["realtime_factor"] >= TARGETS["rtf_no_video"],
+                       f"{m['realtime_factor']:.2f}x"))
+    v = results.get("video")
+    if v and "error" not in v:
+        checks.append((f"640x360 video >= {TARGETS['rtf_video']:g}x real time", v["realtime_factor"] >= TARGETS["rtf_video"],
+                       f"{v['realtime_factor']:.2f}x"))
+        checks.append(("peak RSS <= 1.5 GB (video take, main + render worker)", _rss(v) <= TARGETS["rss_mb"],
+                       f"{_rss(v):.0f} MB"))
+    ours = [results.get(f"{n}/mpc") for n in names]
+    ours = [x for x in ours if x and "error" not in x]
+    if ours:
+        checks.append(("agreement >= 0.9 on every scenario", all((x.get("agreement") or 0) >= 0.9 for x in ours),
+                       ", ".join(f"{_f(x.get('agreement'), '{:.2f}')}" for x in ours)))
+        checks.append(("zero limit violations", all(sum(x["limits"].values()) == 0 for x in ours), ""))
+        checks.append(("zero recoveries", all(x["recoveries"] == 0 for x in ours), ""))
+        checks.append(("action framing error median <= 3 %",
+                       all((_action_fe(x) if _action_fe(x) is not None else 1) <= 0.03 for x in ours),
+                       ", ".join(_f(_action_fe(x), "{:.1%}") for x in ours)))
+    print("\nTargets")
+    for label, passed, value in checks:
+        print(f"  [{'x' if passed else ' '}] {label}{': ' + value if value else ''}")
+    all_ok = ok and all(p for _, p, _ in checks)
+
+    if getattr(args, "json", None):
+        slim = {k: {kk: vv for kk, vv in m.items() if kk not in ("transitions",)} for k, m in results.items()}
+        Path(args.json).write_text(json.dumps({"scenarios": names, "speed_scenario": longest, "quick": quick,
+                                               "targets": TARGETS, "results": slim,
+                                               "checks": [{"target": a, "met": b, "value": c} for a, b, c in checks]},
+                                              indent=2) + "\n")
+    if tmp is not None:
+        tmp.cleanup()
+    return 0 if all_ok else 1
