@@ -50,9 +50,9 @@ def normalise(landmarks) -> np.ndarray:
     X = np.asarray(landmarks, dtype=np.float64)
     single = X.ndim == 2
     X = X.reshape(-1, 21, 2)
-    X = X - X[:, :1, :]
-    scale = np.abs(X).reshape(len(X), -1).max(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
+        X = X - X[:, :1, :]
+        scale = np.abs(X).reshape(len(X), -1).max(axis=1)
         X = X / scale[:, None, None]
     bad = ~np.isfinite(X).reshape(len(X), -1).all(axis=1) | ~(scale > 0)
     X[bad] = np.nan
