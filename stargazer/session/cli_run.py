@@ -65,7 +65,8 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, tree_default: str 
     parser.add_argument("--robot-host", help="Franka controller address (with --backend franka)")
     parser.add_argument("--yes", action="store_true", help="skip the confirmation before moving a real robot")
     pace = parser.add_mutually_exclusive_group()
-    pace.add_argument("--realtime", action="store_true", help="pace the session to the wall clock")
+    pace.add_argument("--realtime", action="store_true",
+                      help="pace the session to the wall clock (default with --monitor or --source udp)")
     pace.add_argument("--fast", action="store_true", help="run as fast as possible (default)")
     parser.add_argument("--video", action=argparse.BooleanOptionalAction, default=True,
                         help="write video.mp4 from the robot camera (default on)")
@@ -97,8 +98,10 @@ def config_from_args(args, **overrides):
     from .session import SessionConfig
     from .watchdog import WatchdogConfig
 
+    # a live monitor is watched in real time unless --fast is asked for
+    realtime = bool(args.realtime) or (args.monitor is not None and not args.fast)
     cfg = SessionConfig(
-        tree=str(resolve_tree(args.tree)), out=Path(args.out), backend=args.backend, realtime=bool(args.realtime),
+        tree=str(resolve_tree(args.tree)), out=Path(args.out), backend=args.backend, realtime=realtime,
         video=bool(args.video), overlay=bool(args.overlay), fps=float(args.fps), size=tuple(args.size),
         seed=int(args.seed), planner=args.planner, duration=args.duration,
         watchdog=WatchdogConfig(cues=args.watchdog, director=args.watchdog, planner=args.watchdog),

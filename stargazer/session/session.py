@@ -110,6 +110,13 @@ def _finite_state(state):
     joints = getattr(state, "joints", None)
     if joints is None:
         return state, 0
+    try:  # fast path: every joint a finite 3-vector inside the workcell
+        arr = np.array(list(joints.values()), float)
+        if arr.shape == (len(joints), 3) and np.isfinite(arr).all() and (np.abs(arr) <= 10.0).all() \
+                and math.isfinite(state.t):
+            return state, 0
+    except (TypeError, ValueError):
+        pass
     bad = [k for k, v in joints.items()
            if np.shape(v) != (3,) or not np.all(np.isfinite(v)) or np.any(np.abs(np.asarray(v, float)) > 10.0)]
     if not bad and np.isfinite(state.t):
@@ -458,6 +465,9 @@ class Session:
     def _frame(self, t: float, index: int) -> None:
         if not (self.recorder or self.render_worker or self.monitor is not None):
             return  # the avatar only matters for pictures
+        want_jpeg = self.monitor is not None and index % 2 == 0
+        if self.recorder is None and self.render_worker is None and not want_jpeg:
+            return
         truth = None
         try:
             truth = self.source.truth(t)
@@ -472,8 +482,8 @@ class Session:
         self._zoom += (target_zoom - self._zoom) * a
         fov = _fov_deg(self._zoom)
         info = self._overlay_info()
-        self._emit("/camera/frame", {"t": t, "index": index, "zoom": round(self._zoom, 4)})
-        want_jpeg = self.monitor is not None and index % 2 == 0
+        if self.recorder is not None or self.render_worker is not None:
+            self._emit("/camera/frame", {"t": t, "index": index, "zoom": round(self._zoom, 4)})
         if self.render_worker is not None:
             try:
                 self.render_worker.submit(index, t, self._last_sent, truth_d, fov, info, want_jpeg=want_jpeg)
@@ -864,7 +874,16 @@ def build_session(cfg: SessionConfig, source=None, *, backend=None, planner=None
     if detector is None and not getattr(source, "provides_cues", False):
         from ..cues.detectors import CueDetector
 
-        detector = CueDetector()
+        intent = None
+        try:  # load the speech model now, not at the first utterance in the middle of the take
+            from ..cues.speech import IntentClassifier
+
+            intent = IntentClassifier.load_default()
+            intent.classify("take a closer look")
+        except Exception as err:
+            print(f"warning: speech intent model not preloaded ({type(err).__name__}: {err})", file=sys.stderr)
+            intent = None
+        detector = CueDetector(intent_classifier=intent) if intent is not None else CueDetector()
     if planner is None:
         planner = make_planner(cfg.planner, kin, realtime=cfg.realtime or bool(getattr(source, "live", False)))
     if backend is None:

@@ -1,0 +1,68 @@
+"""The session obeys the web monitor's controls: pause, step, inject a cue, resume (over real HTTP)."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import httpx
+import pytest
+
+from stargazer.session.log import read_topics
+
+pytestmark = pytest.mark.slow
+
+
+def _wait(cond, timeout=60.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = cond()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError("timed out")
+
+
+def test_pause_step_inject_resume(tmp_path):
+    from stargazer.session.cli_run import resolve_tree
+    from stargazer.session.monitor import MonitorServer
+    from stargazer.session.session import SessionConfig, build_session
+    from stargazer.session.sources import ScenarioSource
+
+    mon = MonitorServer(port=0).start()
+    client = httpx.Client(base_url=mon.url, headers={"Content-Type": "application/json"})
+    try:
+        post = lambda body: client.post("/control", json=body)  # noqa: E731
+        assert post({"kind": "pause"}).status_code == 200  # paused before the first tick
+        cfg = SessionConfig(tree=str(resolve_tree("trees/stargazer.yaml")), out=tmp_path, video=False, timeline=False,
+                            progress=False, scenario_name="smoke", duration=6.0)
+        session = build_session(cfg, source=ScenarioSource("smoke"), monitor=mon)
+        box = {}
+        thread = threading.Thread(target=lambda: box.setdefault("result", session.run()), daemon=True)
+        thread.start()
+
+        tick_t = lambda: client.get("/state").json().get("tick_t")  # noqa: E731
+        time.sleep(1.0)
+        assert session.t_now == 0.0  # paused: the session clock does not move
+        assert post({"kind": "step", "n": 3}).status_code == 200
+        _wait(lambda: session.t_now > 0.05)
+        time.sleep(0.5)
+        assert abs(session.t_now - 3 / 30) < 0.02  # three director ticks, then paused again
+        assert post({"kind": "inject", "cue": "raise_hand", "duration": 2.0}).status_code == 200
+        assert post({"kind": "resume"}).status_code == 200
+        thread.join(120)
+        assert not thread.is_alive() and box["result"].completed
+        assert tick_t() is not None
+    finally:
+        client.close()
+        mon.stop()
+
+    rec = read_topics(tmp_path / "session.mcap")
+    inject = [e for e in rec["/session/event"] if e["kind"] == "inject"]
+    assert len(inject) == 1 and "raise_hand" in inject[0]["message"]
+    t_inj = inject[0]["t"]
+    held = [c["t"] for c in rec["/cues"] if c["flags"].get("raise_hand") and t_inj <= c["t"] <= t_inj + 2.0]
+    assert held and held[-1] - held[0] >= 1.9  # held true for the injected 2 s
+    # the default tree answers a raised hand held 1 s with the instructor shot
+    shots = [(d["t"], d["kind"]) for d in rec["/director/shot"]]
+    assert any(k == "instructor" and t_inj + 0.9 <= t <= t_inj + 1.5 for t, k in shots), shots
