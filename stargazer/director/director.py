@@ -235,7 +235,8 @@ class Director:
         cue: str | None = None
         changed = False
         # modifiers: leaves' writes, in tick order
-        framings, angles = _modifier_choices(self.shots)
+        if ctx.modifier_writes:
+            framings, angles = _modifier_choices(self.shots)
         for axis, value, node in ctx.modifier_writes:
             allowed = framings if axis == "framing" else angles
             if value not in allowed:
@@ -284,7 +285,7 @@ class Director:
         if ctx.safe and request is not None:
             request = self.shots.safe_request(request)
             treatment = treatment or "safe"
-        snapshot = TickSnapshot(t=t, statuses={n.name: n.status.value for n in visited},
+        snapshot = TickSnapshot(t=t, statuses={n.name: _STATUS_VALUE[n.status] for n in visited},
                                 blackboard_changes=self._blackboard_changes())
         if self.shot is None:
             shot, kind = "hold", "hold"
@@ -399,6 +400,8 @@ class Director:
 
 
 _NOTHING = object()
+#: Status -> its string value (``Status.value`` is an enum property, slow in a per-node loop)
+_STATUS_VALUE = {s: s.value for s in py_trees.common.Status}
 
 
 def _hold(request: Any) -> Any:

@@ -34,6 +34,7 @@ from typing import Any
 import py_trees
 from py_trees.common import Status
 from py_trees.ports import CONST_PREFIX, NoDataAvailable, PortInformation, PortsMixin
+from py_trees.ports_utils import is_instance_of_type
 
 from .context import DirectorContext
 from .language import parse_condition
@@ -44,9 +45,24 @@ Scalar = str | bool | int | float
 
 _MISSING = object()
 
+_RUNNING, _INVALID = Status.RUNNING, Status.INVALID
+#: ``Behaviour.tick`` checks ``new_status not in list(Status)``; the same members, built once
+_STATUSES = tuple(Status)
+_pt_logging = py_trees.logging
+_Blackboard = py_trees.blackboard.Blackboard
+#: value types whose isinstance answer depends on the type alone (cacheable per port)
+_SCALARS = frozenset((str, bool, int, float))
+_INFO = py_trees.logging.Level.INFO
+
 
 class _Leaf(PortsMixin, py_trees.behaviour.Behaviour):
-    """Common plumbing: the context, and cached reads of ports bound to constants."""
+    """Common plumbing: the context, and cached reads of ports bound to constants.
+
+    ``tick`` and ``stop`` are py_trees' :class:`~py_trees.behaviour.Behaviour` ones step for
+    step; they only skip formatting the debug log lines when py_trees' logging level is above
+    DEBUG (py_trees formats them eagerly; at DEBUG level py_trees' own methods run unchanged).
+    A tree ticks every leaf 30 times a second, so this is most of a leaf's cost.
+    """
 
     INPUT_PORTS: dict[str, PortInformation]
     OUTPUT_PORTS: dict[str, PortInformation] = {}
@@ -57,6 +73,30 @@ class _Leaf(PortsMixin, py_trees.behaviour.Behaviour):
         super().__init__(name=name, behaviour_class_name=behaviour_class_name)
         self.ctx = ctx if ctx is not None else DirectorContext()
         self._static: dict[str, Any] | None = None
+        self._bound: dict[str, tuple] = {}
+
+    def tick(self):  # noqa: D102 - Behaviour.tick, without eager debug formatting
+        if _pt_logging.level < _INFO:
+            yield from super().tick()
+            return
+        if self.status != _RUNNING:
+            self.initialise()
+        new_status = self.update()
+        if new_status not in _STATUSES:
+            self.logger.error(f"A behaviour returned an invalid status, setting to INVALID [{new_status}][{self.name}]")
+            new_status = _INVALID
+        if new_status != _RUNNING:
+            self.stop(new_status)
+        self.status = new_status
+        yield self
+
+    def stop(self, new_status: Status) -> None:  # noqa: D102 - Behaviour.stop, without eager debug formatting
+        if _pt_logging.level < _INFO:
+            super().stop(new_status)
+            return
+        self.terminate(new_status)
+        self.status = new_status
+        self.iterator = self.tick()
 
     def _compute_static(self) -> dict[str, Any]:
         static: dict[str, Any] = {}
@@ -83,9 +123,42 @@ class _Leaf(PortsMixin, py_trees.behaviour.Behaviour):
         if name in self._static:
             return None
         try:
-            return self.get_input(name)
+            return self._read_bound(name)
         except NoDataAvailable:
             return None
+
+    def _read_bound(self, name: str) -> Any:
+        """``get_input(name)`` for a port bound to a blackboard key, with the lookups cached.
+
+        The fast path covers the common case exactly (the key is registered, has a value that
+        is not None and is a plain scalar of the port's type, no activity stream is recording
+        reads); anything else goes through py_trees' own ``get_input``, which then returns,
+        falls back to the default, or raises just as it always does.
+        """
+        plan = self._bound.get(name)
+        if plan is None:
+            if name not in self.input_ports():
+                return self.get_input(name)  # KeyError, as py_trees raises it
+            client = self.blackboard_client
+            abs_name = _Blackboard.absolute_name(client.namespace, name)
+            plan = self._bound[name] = (client, abs_name, client.remappings.get(abs_name), self.input_ports()[name].data_type, {})
+        client, abs_name, key, port_type, type_ok = plan
+        if key is None or _Blackboard.activity_stream is not None:
+            return self.get_input(name)
+        if abs_name not in client.read and abs_name not in client.write and abs_name not in client.exclusive:
+            return self.get_input(name)
+        value = _Blackboard.storage.get(key, _MISSING)
+        if value is _MISSING or value is None:
+            return self.get_input(name)
+        vt = type(value)
+        ok = type_ok.get(vt)
+        if ok is None:
+            if vt not in _SCALARS:
+                return self.get_input(name)
+            ok = type_ok[vt] = is_instance_of_type(value, port_type)
+        if not ok:
+            return self.get_input(name)  # raises py_trees' TypeError
+        return value
 
     def label(self) -> str:
         """A short description for tree displays."""
@@ -124,7 +197,32 @@ class Cue(_Leaf):
     }
     flag_prefix = ""
 
+    _plan: Any = None
+
+    def _all_static(self) -> bool:
+        if self._static is None:
+            self._static = self._compute_static()
+        return all(p in self._static for p in self.input_ports())
+
+    def _make_plan(self) -> Any:
+        """(tracker, hold, negate, label) when every port is a constant, else False."""
+        name = self.port("cue")
+        if name is None or not self._all_static():
+            return False
+        negate = bool(self.port("negate"))
+        tracker = self.ctx.tracker(self.flag_prefix + name, self.port("debounce") or 0.0)
+        return tracker, self.port("hold") or 0.0, negate, ("not " if negate else "") + name
+
     def update(self) -> Status:
+        plan = self._plan
+        if plan is None:
+            plan = self._plan = self._make_plan()
+        if plan:  # constant ports: the same tracker, hold and label every tick
+            tracker, hold, negate, label = plan
+            if tracker.held(hold, self.ctx.t) != negate:
+                self.ctx.condition_succeeded(label, self)
+                return Status.SUCCESS
+            return Status.FAILURE
         name = self.port("cue")
         if name is None:
             self.feedback_message = "no cue name"
@@ -163,7 +261,23 @@ class Planner(Cue):
     def port(self, name: str) -> Any:
         return super().port("status" if name == "cue" else name)
 
+    def _make_plan(self) -> Any:
+        if not self._all_static():
+            return False
+        status = self.port("status")
+        tracker = self.ctx.tracker(f"planner_{status}", self.port("debounce") or 0.0)
+        return tracker, self.port("hold") or 0.0, bool(self.port("negate")), f"planner_{status}"
+
     def update(self) -> Status:
+        plan = self._plan
+        if plan is None:
+            plan = self._plan = self._make_plan()
+        if plan:
+            tracker, hold, negate, label = plan
+            if tracker.held(hold, self.ctx.t) != negate:
+                self.ctx.condition_succeeded(label, self)
+                return Status.SUCCESS
+            return Status.FAILURE
         status = self.port("status")
         tracker = self.ctx.tracker(f"planner_{status}", self.port("debounce") or 0.0)
         on = tracker.held(self.port("hold") or 0.0, self.ctx.t) != bool(self.port("negate"))
