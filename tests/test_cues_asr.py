@@ -1,0 +1,95 @@
+"""ASR adapter: WAV handling, external transcripts, and espeak-ng -> pocketsphinx -> intent."""
+
+from __future__ import annotations
+
+import math
+import wave
+
+import numpy as np
+import pytest
+
+from conftest import require_system
+from stargazer.cues.asr import read_wav, resample, utterance_from_message, utterances_from_messages
+from stargazer.cues.state import Utterance
+from stargazer.errors import UserError
+
+
+def _write_wav(path, x, rate, channels=1, width=2):
+    with wave.open(str(path), "wb") as w:
+        w.setnchannels(channels)
+        w.setsampwidth(width)
+        w.setframerate(rate)
+        w.writeframes(x.tobytes())
+
+
+def test_read_wav_resamples_and_mixes_down(tmp_path):
+    t = np.arange(22050) / 22050
+    tone = (8000 * np.sin(2 * np.pi * 440 * t)).astype("<i2")
+    stereo = np.stack([tone, tone], axis=1)
+    _write_wav(tmp_path / "s.wav", stereo, 22050, channels=2)
+    x = read_wav(tmp_path / "s.wav")
+    assert x.dtype == np.int16 and abs(len(x) - 16000) <= 1
+    # still a 440 Hz tone of the same amplitude
+    spec = np.abs(np.fft.rfft(x.astype(float)))
+    assert abs(np.argmax(spec) * 16000 / len(x) - 440) < 3
+    assert 7000 < np.abs(x[2000:-2000]).max() < 8500
+    # 8-bit and 16 kHz input pass too
+    _write_wav(tmp_path / "u8.wav", (128 + tone[:1000] // 256).astype(np.uint8), 16000, width=1)
+    assert len(read_wav(tmp_path / "u8.wav")) == 1000
+    assert resample(np.array([40000.0, -40000.0]), 16000).tolist() == [32767, -32768]
+
+
+def test_read_wav_rejects_non_wav(tmp_path):
+    f = tmp_path / "x.wav"
+    f.write_text("not audio")
+    with pytest.raises(UserError, match="cannot read WAV"):
+        read_wav(f)
+
+
+def test_external_transcripts():
+    assert utterance_from_message({"text": " look  from above ", "start": 1.0, "end": 2.5}) == Utterance("look from above", 1.0, 2.5)
+    assert utterance_from_message({"transcript": "zoom in", "t": 4.0, "duration": 1.0}) == Utterance("zoom in", 3.0, 4.0)
+    assert utterance_from_message({"text": "ok", "t": 2}) == Utterance("ok", 2.0, 2.0)
+    bad = [{"text": "", "start": 0, "end": 1}, {"text": "x", "start": 2, "end": 1}, {"text": "x", "start": math.nan, "end": 1},
+           {"text": "x"}, {"text": 5, "t": 1}, {"text": "x", "start": "0", "end": 1}, ["x"], {"text": "x", "t": True},
+           {"text": "x", "start": -1, "end": 1}, {"text": "x" * 3000, "t": 1}]
+    for m in bad:
+        with pytest.raises(ValueError):
+            utterance_from_message(m)
+    utts, dropped = utterances_from_messages([{"text": "b", "t": 5}, *bad, {"text": "a", "start": 0, "end": 1}])
+    assert [u.text for u in utts] == ["a", "b"] and dropped == len(bad)
+
+
+@pytest.mark.slow
+def test_espeak_pocketsphinx_intent_pipeline(tmp_path):
+    require_system("espeak-ng", "espeak-ng")
+    from stargazer.cues.asr import transcribe_wav
+    from stargazer.cues.mlbench import synthesise, word_errors
+    from stargazer.cues.speech import IntentClassifier
+
+    said = [("tight", "can you zoom in on the nozzle of the printer"),
+            ("high", "an overhead shot shows every part at once"),
+            ("none", "now we add some soil")]
+    # one recording: the three sentences with 1.5 s of silence between them, at 22.05 kHz
+    parts = []
+    for i, (_, s) in enumerate(said):
+        synthesise(s, tmp_path / f"{i}.wav")
+        with wave.open(str(tmp_path / f"{i}.wav")) as w:
+            rate = w.getframerate()
+            parts.append(np.frombuffer(w.readframes(w.getnframes()), "<i2"))
+    gap = np.zeros(int(1.5 * rate), "<i2")
+    audio = np.concatenate([parts[0], gap, parts[1], gap, parts[2]])
+    _write_wav(tmp_path / "all.wav", audio, rate)
+
+    utts = transcribe_wav(tmp_path / "all.wav", t0=10.0)
+    assert len(utts) == 3, utts
+    bounds = np.cumsum([0] + [len(p) + len(gap) for p in parts]) / rate
+    for u, t_start in zip(utts, bounds):
+        assert 10.0 + t_start - 0.3 <= u.start <= 10.0 + t_start + 0.6, (u, t_start)
+        assert u.end > u.start
+    assert all(a.end < b.start for a, b in zip(utts, utts[1:]))
+    clf = IntentClassifier.load_default()
+    assert [clf.classify(u.text) for u in utts] == [lab for lab, _ in said], utts
+    errors = sum(word_errors(s, u.text)[0] for (_, s), u in zip(said, utts))
+    words = sum(word_errors(s, "")[1] for _, s in said)
+    assert errors / words < 0.8     # synthetic speech is hard for pocketsphinx; this is a floor
