@@ -55,6 +55,22 @@ def _positive(text: str) -> float:
     return v
 
 
+def _udp_port(text: str) -> tuple[str, int | None]:
+    streams = ("json", "kinect", "mediapipe", "speech")
+    name, _, port = text.partition("=")
+    if name not in streams or not port:
+        raise argparse.ArgumentTypeError(f"expected STREAM=PORT with STREAM one of {', '.join(streams)}, got '{text}'")
+    if port == "off":
+        return name, None
+    try:
+        value = int(port)
+        if not 0 <= value <= 65535:
+            raise ValueError
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{port}' is not a port number (0-65535 or off)") from None
+    return name, value
+
+
 def add_session_arguments(parser: argparse.ArgumentParser, *, tree_default: str | None = DEFAULT_TREE,
                           out_default: str | None = None) -> None:
     """Arguments shared by run, demo and replay."""
@@ -64,6 +80,10 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, tree_default: str 
     parser.add_argument("--backend", default="pybullet", choices=["pybullet", "franka"], help="robot backend")
     parser.add_argument("--robot-host", help="Franka controller address (with --backend franka)")
     parser.add_argument("--yes", action="store_true", help="skip the confirmation before moving a real robot")
+    parser.add_argument("--ignore-realtime-kernel", action="store_true",
+                        help="let libfranka run without a real-time kernel (franky-sim, testing only)")
+    parser.add_argument("--dynamics-factor", type=_positive, default=0.1,
+                        help="speed fraction of the Franka's slow start-up move (default 0.1)")
     pace = parser.add_mutually_exclusive_group()
     pace.add_argument("--realtime", action="store_true",
                       help="pace the session to the wall clock (default with --monitor or --source udp)")
@@ -91,6 +111,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--source", default="scenario", metavar="SOURCE",
                         help="cue source: scenario (default), udp, or log:PATH (a recorded session.mcap)")
     parser.add_argument("--udp-host", default="127.0.0.1", help="address the UDP inputs bind to (default 127.0.0.1)")
+    parser.add_argument("--udp-port", action="append", default=[], metavar="STREAM=PORT", type=_udp_port,
+                        help="port of a UDP stream (json, kinect, mediapipe, speech; 0 = any free, off = disabled); "
+                             "default: the prototype's ports")
     add_session_arguments(parser)
 
 
@@ -107,7 +130,15 @@ def config_from_args(args, **overrides):
         watchdog=WatchdogConfig(cues=args.watchdog, director=args.watchdog, planner=args.watchdog),
         timeline=bool(args.timeline), progress=not args.quiet, monitor_port=args.monitor,
         robot_host=args.robot_host, yes=bool(args.yes),
+        allow_no_realtime=bool(getattr(args, "ignore_realtime_kernel", False)),
+        dynamics_factor=float(getattr(args, "dynamics_factor", 0.1)),
     )
+    if cfg.backend == "franka":
+        if not cfg.robot_host:
+            from ..errors import UserError
+
+            raise UserError("--backend franka needs --robot-host HOST")
+        cfg.realtime = True  # a real arm runs on its own clock
     for k, v in overrides.items():
         setattr(cfg, k, v)
     return cfg
@@ -168,7 +199,12 @@ def run(args) -> int:
                         "or --source udp|log:PATH")
     if args.source == "udp":
         cfg.realtime = True
-    source = open_source(args.source, args.scenario, seed=cfg.seed, duration=args.duration, host=args.udp_host) \
-        if args.source == "udp" else open_source(args.source, args.scenario, seed=cfg.seed)
+    if args.source == "udp":
+        ports = {f"{name}_port": port for name, port in args.udp_port}
+        source = open_source("udp", None, duration=args.duration, host=args.udp_host, **ports)
+        listening = ", ".join(f"{k} {args.udp_host}:{p}" for k, p in source.udp.ports.items())
+        print(f"listening for sensors over UDP: {listening}", file=sys.stderr, flush=True)
+    else:
+        source = open_source(args.source, args.scenario, seed=cfg.seed)
     cfg.scenario_name = args.scenario if args.source in (None, "scenario") else getattr(source, "scenario", None)
     return execute(cfg, source)

@@ -80,6 +80,10 @@ class SessionConfig:
     q0: Any = None
     robot_host: str | None = None
     yes: bool = False
+    #: run libfranka without a real-time kernel (RealtimeConfig.Ignore; simulators, tests)
+    allow_no_realtime: bool = False
+    #: fraction of the arm's dynamics the Franka's own start-up move may use
+    dynamics_factor: float = 0.1
     #: log every 1 kHz command sample (batched per planner period)
     log_commands: bool = True
     #: render video in a second process (default: yes for the PyBullet backend)
@@ -151,6 +155,8 @@ class Session:
         self.exceptions = 0
         self._stops: dict[str, float] = {}
         self._interrupted = False
+        #: the session clock (s), readable from other threads
+        self.t_now = 0.0
 
     # ------------------------------------------------------------------ logging helpers
     def _emit(self, topic: str, msg: dict, keep: bool | dict = False) -> None:
@@ -819,13 +825,8 @@ def make_backend(name: str, cfg: SessionConfig):
             raise UserError(f"the franka backend is not available in this build ({err})") from None
         if not cfg.robot_host:
             raise UserError("--backend franka needs --robot-host HOST")
-        kwargs = {}
-        if cfg.yes:
-            kwargs["confirm"] = False
-        try:
-            return FrankyBackend(cfg.robot_host, **kwargs)
-        except TypeError:
-            return FrankyBackend(cfg.robot_host)
+        return FrankyBackend(cfg.robot_host, yes=cfg.yes, allow_no_realtime=cfg.allow_no_realtime,
+                             dynamics_factor=cfg.dynamics_factor)
     raise UserError(f"unknown backend '{name}' (use pybullet or franka)")
 
 
@@ -885,7 +886,8 @@ def build_session(cfg: SessionConfig, source=None, *, backend=None, planner=None
             intent = None
         detector = CueDetector(intent_classifier=intent) if intent is not None else CueDetector()
     if planner is None:
-        planner = make_planner(cfg.planner, kin, realtime=cfg.realtime or bool(getattr(source, "live", False)))
+        live = cfg.realtime or bool(getattr(source, "live", False)) or cfg.backend == "franka"
+        planner = make_planner(cfg.planner, kin, realtime=live)
     if backend is None:
         backend = make_backend(cfg.backend, cfg)
     return Session(cfg, source=source, detector=detector, director=director, planner=planner, backend=backend,
