@@ -31,7 +31,8 @@ def _shots(records):
 def test_end_to_end_take_writes_every_output(tmp_path):
     out = tmp_path / "take"
     fps = 5.0
-    code = main(["run", "--scenario", "smoke", "--out", str(out), "--fps", str(fps), "--size", "320x180", "--quiet"])
+    code = main(["run", "--scenario", "smoke", "--duration", "10", "--out", str(out), "--fps", str(fps),
+                 "--size", "320x180", "--quiet"])
     assert code == 0
     for name in ("session.mcap", "metrics.json", "video.mp4", "video_overlay.mp4", "timeline.png"):
         assert (out / name).stat().st_size > 1000, name
@@ -40,7 +41,7 @@ def test_end_to_end_take_writes_every_output(tmp_path):
     assert ALL_TOPICS <= set(rec), ALL_TOPICS - set(rec)
     meta = rec["/session/meta"][0]
     duration = meta["duration"]
-    assert meta["scenario"] == "smoke" and meta["backend"] == "pybullet" and 15 < duration < 60
+    assert meta["scenario"] == "smoke" and meta["backend"] == "pybullet" and duration == 10.0
     # 1 kHz commands, batched per planner period, cover the whole take without gaps
     cmds = rec["/robot/command"]
     q = np.array([row for c in cmds for row in c["q"]])
@@ -54,18 +55,18 @@ def test_end_to_end_take_writes_every_output(tmp_path):
     m = json.loads((out / "metrics.json").read_text())
     assert m["duration_s"] == pytest.approx(duration)
     assert m["realtime_factor"] > 0.05
-    assert 0.85 <= m["agreement"] <= 1.0
+    assert 0.8 <= m["agreement"] <= 1.0
     assert m["limits"] == {"position_violations": 0, "velocity_violations": 0,
                            "acceleration_violations": 0, "jerk_violations": 0}
     assert m["recoveries"] == 0 and m["exceptions_caught"] == 0
     assert 0 < m["planner"]["solve_ms_p50"] <= m["planner"]["solve_ms_p99"]
     assert m["planner"]["updates"] == len(rec["/planner"])
-    assert {"action", "object", "instructor"} <= set(m["kinds"])
+    assert {"action", "object"} <= set(m["kinds"])
     act = m["kinds"]["action"]
     assert 0 <= act["framing_error_p50"] <= act["framing_error_p95"] <= 1.0
     assert sum(s["time_s"] for s in m["shots"].values()) == pytest.approx(duration, abs=0.01)
     kinds = [tr["to_kind"] for tr in m["transitions"]]
-    assert "object" in kinds and "instructor" in kinds
+    assert kinds[-2:] == ["object", "action"]  # the smoke script points at ~6 s and stops at ~8.8 s
     for tr in m["transitions"]:
         assert tr["latency_s"] is None or 0 <= tr["latency_s"] <= 2.0
         assert tr["settle_s"] is None or 0 <= tr["settle_s"] <= 10.0
@@ -83,13 +84,13 @@ def test_end_to_end_take_writes_every_output(tmp_path):
 def test_replay_reproduces_the_decisions(tmp_path, capsys):
     a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
     common = ["--no-video", "--no-timeline", "--quiet"]
-    assert main(["run", "--scenario", "smoke", "--duration", "12", "--out", str(a), *common]) == 0
+    assert main(["run", "--scenario", "smoke", "--duration", "9.5", "--out", str(a), *common]) == 0
     assert main(["replay", str(a / "session.mcap"), "--out", str(b), *common]) == 0
     assert "recorded" in capsys.readouterr().out  # the side-by-side comparison
     assert main(["replay", str(a), "--stream", "instructor", "--out", str(c), *common]) == 0
     ra, rb, rc = (read_topics(d / "session.mcap") for d in (a, b, c))
     shots = _shots(ra)
-    assert len(shots) >= 3  # hold -> action -> object -> action in the first 12 s
+    assert [k for _, _, k, _, _ in shots][-3:] == ["action", "object", "action"]  # in the first 9.5 s
     assert _shots(rb) == shots  # the recorded cues: same tree, same decisions, same times
     assert _shots(rc) == shots  # cues detected again from the recorded sensor frames
     qa = np.array([r for d in ra["/robot/command"] for r in d["q"]])

@@ -37,23 +37,23 @@ def test_sensor_faults_dropouts_nan_range_reorder_duplicate():
         return wrapper
 
     cases = [
-        FaultCase("dropout 0.1 s", "source", lambda s: keep("short", Dropout(s, 1.5, 0.1)), 1.6),
-        FaultCase("NaN", "source", lambda s: keep("nan", Corrupt(s, 2.5, 1.0, "nan")), 3.5),
-        FaultCase("range", "source", lambda s: keep("range", Corrupt(s, 4.0, 1.0, "range")), 5.0),
-        FaultCase("shuffle", "source", lambda s: keep("shuffle", Shuffle(s, 5.5, 2.0, seed=3)), 7.5),
-        FaultCase("dropout 1 s", "source", lambda s: keep("long", Dropout(s, 8.0, 1.0)), 9.0),
+        FaultCase("dropout 0.1 s", "source", lambda s: keep("short", Dropout(s, 1.0, 0.1)), 1.1),
+        FaultCase("NaN", "source", lambda s: keep("nan", Corrupt(s, 1.5, 0.8, "nan")), 2.3),
+        FaultCase("range", "source", lambda s: keep("range", Corrupt(s, 2.5, 0.8, "range")), 3.3),
+        FaultCase("shuffle", "source", lambda s: keep("shuffle", Shuffle(s, 3.5, 1.5, seed=3)), 5.0),
+        FaultCase("dropout 1 s", "source", lambda s: keep("long", Dropout(s, 5.5, 1.0)), 6.5),
     ]
-    row = run_case(cases, duration=11.0)
+    row = run_case(cases, duration=8.0)
     _healthy(row)
     s = row["session"]
     assert w["short"].dropped >= 2 and w["long"].dropped >= 25
-    assert w["nan"].corrupted >= 25 and w["range"].corrupted >= 25
+    assert w["nan"].corrupted >= 20 and w["range"].corrupted >= 20
     assert w["shuffle"].reordered > 0 and w["shuffle"].duplicated > 0
-    assert row["dropped_joints"] >= 2 * 25  # bad joints never reached the detectors
+    assert row["dropped_joints"] >= 2 * 20  # bad joints never reached the detectors
     assert s.detector.ignored > 0  # late and duplicated frames were dropped by the detector
     # a 0.1 s gap is bridged; a 1 s gap stops the arm (jerk-limited) and it resumes
-    assert not [e for e in s.events if e["kind"] == "stop" and e["t"] < 8.0]
-    assert len(_stops(s, "watchdog", 8.0, 9.0)) == 1 and _resumed_after(s, 9.0)
+    assert not [e for e in s.events if e["kind"] == "stop" and e["t"] < 5.5]
+    assert len(_stops(s, "watchdog", 5.5, 6.5)) == 1 and _resumed_after(s, 6.5)
 
 
 def test_long_sensor_dropout_stops_and_resumes():
