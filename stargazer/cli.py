@@ -62,6 +62,17 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except OSError as err:  # a path the user gave: missing, not a directory, no permission
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"stargazer {args.command}: {where}{err.strerror or err}", file=sys.stderr)
+        return 2
+    except RuntimeError as err:
+        from .robot.backend import BackendError
+
+        if not isinstance(err, BackendError):
+            raise
+        print(f"stargazer {args.command}: robot: {err}", file=sys.stderr)
+        return 1
     except BrokenPipeError:
         return 0
 

@@ -23,12 +23,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..resources import bundled_dir  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[2]
 TARGET_P99_MS = 0.5
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--tree", default=str(ROOT / "trees" / "stargazer.yaml"))
+    parser.add_argument("--tree", default=str(bundled_dir("trees") / "stargazer.yaml"))
     parser.add_argument("--cues", default=str(ROOT / "tests" / "data" / "cues" / "tour.yaml"))
     parser.add_argument("--rate", type=float, default=30.0, help="ticks per second of the cue stream (default 30)")
     parser.add_argument("--repeat", type=int, default=3, help="passes over the cue tour (default 3)")

@@ -28,7 +28,10 @@ def resolve_tree(tree: str) -> Path:
     p = Path(tree)
     if p.exists():
         return p
-    for cand in (ROOT / tree, ROOT / "trees" / tree, ROOT / "trees" / f"{tree}.yaml"):
+    from ..resources import bundled_dir
+
+    trees = bundled_dir("trees")
+    for cand in (ROOT / tree, trees / tree, trees / f"{tree}.yaml", trees / Path(tree).name):
         if cand.exists():
             return cand
     raise UserError(f"{tree}: no such tree file")

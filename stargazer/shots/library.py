@@ -29,10 +29,10 @@ from typing import Iterable, Iterator
 
 import numpy as np
 
-import stargazer
 
 from ..errors import Location, Problems, UserError, did_you_mean
 from ..planner.request import BASE_FOV_DEG, CameraRequest, Weights
+from ..resources import bundled_dir
 from ..yamlsrc import load_yaml
 from .shot import IDENTITY, Modifier, Modifiers, Shot, ShotContext
 from .spec import parse_modifier_file, parse_shot
@@ -41,7 +41,7 @@ __all__ = ["ShotLibrary", "Modifiers", "ShotContext", "SafePolicy", "check_shot_
            "is_modifier_file"]
 
 #: the shipped shots: ``<repo>/shots``
-DEFAULT_DIR = Path(stargazer.__file__).resolve().parents[1] / "shots"
+DEFAULT_DIR = bundled_dir("shots")
 
 
 def is_modifier_file(path: str | Path) -> bool:

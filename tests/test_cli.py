@@ -1,0 +1,39 @@
+"""The command line: user errors are one clear line and exit 2, never a traceback."""
+
+import subprocess
+import sys
+
+from stargazer.cli import main
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "stargazer", *args], capture_output=True, text=True, timeout=120)
+
+
+def test_help_lists_every_command():
+    out = run_cli("--help")
+    assert out.returncode == 0
+    for cmd in ("demo", "run", "replay", "cut", "tree", "train", "eval", "node", "bench"):
+        assert cmd in out.stdout
+
+
+def test_no_command_prints_help_and_exits_2(capsys):
+    assert main([]) == 2
+    assert "COMMAND" in capsys.readouterr().out
+
+
+def test_malformed_tree_is_located_without_traceback(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("main:\n  sequence:\n    - cue: raise_hand for 1.0s\n    - shot: [unclosed\n")
+    out = run_cli("tree", "check", str(bad))
+    assert out.returncode == 2
+    assert out.stderr.startswith(f"{bad}:")
+    assert "Traceback" not in out.stderr
+
+
+def test_os_errors_on_user_paths_are_one_line(tmp_path):
+    a_file = tmp_path / "not-a-dir"
+    a_file.write_text("x")
+    out = run_cli("cut", str(a_file / "sub"))
+    assert out.returncode == 2
+    assert "Traceback" not in out.stderr and out.stderr.strip()

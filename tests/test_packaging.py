@@ -1,0 +1,41 @@
+"""A wheel (non-editable install) carries everything a session needs."""
+
+import subprocess
+import sys
+import zipfile
+
+import pytest
+
+from stargazer import resources
+from conftest import ROOT
+
+
+@pytest.mark.slow
+def test_wheel_carries_trees_shots_scenarios_models_and_monitor(tmp_path):
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(tmp_path), str(ROOT)],
+        check=True,
+        capture_output=True,
+    )
+    (wheel,) = tmp_path.glob("stargazer-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    data = [n.split("/data/", 1)[1] for n in names if ".data/data/" in n]
+    for f in ("share/stargazer/trees/stargazer.yaml", "share/stargazer/trees/common.yaml", "share/stargazer/shots/action.yaml", "share/stargazer/shots/modifiers.yaml"):
+        assert f in data
+    for f in ("stargazer/sim/scenarios/lego.yaml", "stargazer/cues/detectors.yaml", "stargazer/session/monitor_static/index.html"):
+        assert f in names
+    assert any(n.startswith("stargazer/cues/models/pointing") for n in names)
+
+
+def test_bundled_dir_falls_back_to_the_installed_share_folder(tmp_path, monkeypatch):
+    pkg = tmp_path / "site" / "stargazer"
+    pkg.mkdir(parents=True)
+    share = tmp_path / "prefix" / "share" / "stargazer" / "trees"
+    share.mkdir(parents=True)
+    monkeypatch.setattr(resources, "_PACKAGE", pkg)
+    monkeypatch.setattr(resources.sys, "prefix", str(tmp_path / "prefix"))
+    assert resources.bundled_dir("trees") == share
+    monkeypatch.setattr(resources, "_PACKAGE", ROOT / "stargazer")
+    assert resources.bundled_dir("trees") == ROOT / "trees"
+    with pytest.raises(ValueError):
+        resources.bundled_dir("scenarios")
