@@ -66,3 +66,43 @@ def test_pause_step_inject_resume(tmp_path):
     # the default tree answers a raised hand held 1 s with the instructor shot
     shots = [(d["t"], d["kind"]) for d in rec["/director/shot"]]
     assert any(k == "instructor" and t_inj + 0.9 <= t <= t_inj + 1.5 for t, k in shots), shots
+
+
+def test_hot_reload_mid_take_and_a_broken_edit_never_stops_it(tmp_path):
+    """The tree file is edited while the take runs: a broken edit is reported and the running
+    tree goes on; the fixed edit swaps in at a tick boundary."""
+    import shutil
+
+    from stargazer.session.faults import _Wrap
+    from stargazer.session.session import SessionConfig, build_session
+    from stargazer.session.sources import ScenarioSource
+    from conftest import ROOT
+
+    trees = tmp_path / "trees"
+    trees.mkdir()
+    for name in ("stargazer.yaml", "common.yaml"):
+        shutil.copy(ROOT / "trees" / name, trees / name)
+    tree = trees / "stargazer.yaml"
+    good = tree.read_text()
+
+    class Editor(_Wrap):  # the user saving the file at set session times
+        edits = [(2.0, good.replace("main:", "main:\n  - this is: [not valid")), (4.0, good + "\n# edited\n")]
+
+        def poll(self, t):
+            while self.edits and t >= self.edits[0][0]:
+                tree.write_text(self.edits.pop(0)[1])
+            return self.inner.poll(t)
+
+    cfg = SessionConfig(tree=str(tree), out=tmp_path / "out", video=False, timeline=False, progress=False,
+                        scenario_name="smoke", duration=7.0)
+    session = build_session(cfg, source=Editor(ScenarioSource("smoke")))
+    result = session.run()
+    assert result.completed
+    kinds = [(e["t"], e["kind"]) for e in result.events if e["kind"] in ("reload", "reload_error")]
+    assert [k for _, k in kinds] == ["reload_error", "reload"], kinds
+    assert 2.0 <= kinds[0][0] <= 2.5 and 4.0 <= kinds[1][0] <= 4.5  # noticed within a few ticks
+    err = next(e for e in result.events if e["kind"] == "reload_error")
+    assert "stargazer.yaml:" in err["message"]  # located: file:line:col
+    ticks = [c["t"] for c in result.records["/cues"]]
+    assert len(ticks) == pytest.approx(7.0 * 30, abs=2)  # the director never stopped ticking
+    assert sum(result.metrics["limits"].values()) == 0 and result.metrics["recoveries"] == 0
