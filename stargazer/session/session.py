@@ -341,7 +341,11 @@ class Session:
             if res is not None:
                 status, solve_ms = res.status, float(res.solve_ms)
                 if np.all(np.isfinite(res.q)) and np.all(np.isfinite(res.dq)):
-                    sm.set_target(res.q, res.dq)
+                    plan = getattr(res, "trajectory", None)
+                    if plan is not None and len(plan) > 2 and self.cfg.planner != "baseline":
+                        sm.follow(plan, res.dt)  # Ruckig tracks the planned horizon
+                    else:
+                        sm.set_target(res.q, res.dq)
                 else:
                     status = "invalid"
             if status == "ok":
@@ -733,6 +737,10 @@ class Session:
         return SessionResult(self.out, self.metrics, outputs, list(self.events), completed, self.exceptions,
                              self.records)
 
+    def stop(self) -> None:
+        """Ask a running take (e.g. in another thread) to end at the next 1 ms step; outputs are written."""
+        self._interrupted = True
+
     def _on_term(self, signum, frame) -> None:
         self._interrupted = True
 
@@ -854,6 +862,10 @@ def build_session(cfg: SessionConfig, source=None, *, backend=None, planner=None
     from .sources import ScenarioSource
 
     kin = default_kinematics()
+    if not Path(cfg.tree).exists():
+        from .cli_run import resolve_tree
+
+        cfg.tree = str(resolve_tree(str(cfg.tree)))
     if source is None:
         source = ScenarioSource(cfg.scenario_name or "smoke", seed=cfg.seed)
     if cfg.scenario_name is None:
