@@ -93,3 +93,17 @@ def test_espeak_pocketsphinx_intent_pipeline(tmp_path):
     errors = sum(word_errors(s, u.text)[0] for (_, s), u in zip(said, utts))
     words = sum(word_errors(s, "")[1] for _, s in said)
     assert errors / words < 0.8     # synthetic speech is hard for pocketsphinx; this is a floor
+
+
+def test_word_errors_and_bench_tables():
+    from stargazer.cues.mlbench import PAPER, classifier_figures, table, word_errors
+
+    assert word_errors("Take a closer look.", "take a look") == (1, 4)
+    assert word_errors("look from above", "look from above") == (0, 3)
+    assert word_errors("top-down view", "top down you") == (1, 3)
+    figs = classifier_figures()
+    base = {r["metric"]: r["baseline"] for r in figs["rows"]}
+    assert base["precision, shuffled CV"] == PAPER["pointing"]["precision"] == 0.912
+    assert base["recall, shuffled CV"] == 0.866
+    lines = table(figs)
+    assert lines[0].startswith("pointing classifier") and any("0.912" in line for line in lines)

@@ -65,3 +65,23 @@ def test_eval_pointing_malformed(tmp_path, capsys, text, where, words):
 def test_eval_pointing_missing_file(tmp_path, capsys):
     assert main(["eval", "pointing", str(tmp_path / "nope.csv")]) == 2
     assert "cannot read" in capsys.readouterr().err
+
+
+def test_train_pointing_command_on_a_subset(tmp_path, capsys):
+    out = tmp_path / "w.npz"
+    rc = main(["train", "pointing", "--csv", str(CSV), "--out", str(out), "--rows", "200", "--folds", "2",
+               "--epochs", "2", "--no-clustered", "--json", str(tmp_path / "r.json")])
+    assert rc == 0 and out.exists()
+    cap = capsys.readouterr()
+    report = json.loads(cap.out)
+    assert report == json.loads((tmp_path / "r.json").read_text())
+    assert report["folds"] == 2 and "shuffled" in report["cv"] and "clustered" not in report["cv"]
+    assert "fold 2/2" in cap.err and "wrote" in cap.err
+    # the written weights evaluate through the same command
+    assert main(["eval", "pointing", str(CSV), "--weights", str(out)]) == 0
+    assert json.loads(capsys.readouterr().out)["rows"] == 4101
+
+
+def test_train_pointing_rejects_bad_options(capsys):
+    assert main(["train", "pointing", "--folds", "1"]) == 2
+    assert "--folds must be at least 2" in capsys.readouterr().err

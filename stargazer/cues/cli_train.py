@@ -27,6 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--epochs", type=int, default=80)
     p.add_argument("--no-clustered", action="store_true", help="skip the stricter clustered-fold estimate")
+    p.add_argument("--rows", type=int, metavar="N", help="train on a stratified subset of N rows (quick checks)")
     p.add_argument("--json", metavar="PATH", help="also write the report as JSON")
     s = sub.add_parser("speech", help="train the speech-intent head on sentence embeddings")
     s.add_argument("--data", metavar="TSV", help="training sentences (default: stargazer/cues/models/speech_train.tsv)")
@@ -48,8 +49,13 @@ def run(args: argparse.Namespace) -> int:
 
         if args.folds < 2:
             raise UserError(f"--folds must be at least 2, got {args.folds}")
+        if args.rows is not None and args.rows < 10 * args.folds:
+            raise UserError(f"--rows must be at least {10 * args.folds} for {args.folds} folds, got {args.rows}")
+        if args.epochs < 1:
+            raise UserError(f"--epochs must be at least 1, got {args.epochs}")
         report = train_pointing(args.csv or DEFAULT_CSV, args.out or DEFAULT_WEIGHTS, folds=args.folds, seed=args.seed,
-                                clustered=not args.no_clustered, epochs=args.epochs, progress=_progress)
+                                clustered=not args.no_clustered, epochs=args.epochs, progress=_progress,
+                                rows=args.rows)
         cv = report["cv"]["shuffled"]["at_threshold"]
         _progress(f"stratified shuffled {args.folds}-fold CV at threshold {report['threshold']:.2f}: "
                   f"precision {cv['precision']:.3f}, recall {cv['recall']:.3f} ({report['threshold_reason']})")

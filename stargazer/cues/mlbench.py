@@ -15,6 +15,7 @@ P 90.0 % R 87.8 %, high P 94.1 % R 88.9 %, 2.4 s from speech to intent, cloud se
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -59,14 +60,24 @@ def _row(metric, baseline, ours, note=""):
     return {"metric": metric, "baseline": baseline, "ours": ours, "note": note}
 
 
-def _latency(fn, items, repeat: int = 1) -> tuple[float, float]:
-    lat = []
+def _latency(fn, items, repeat: int = 1) -> tuple[float, float, float]:
+    """(median wall ms, p95 wall ms, median CPU ms of this thread): CPU time is what the wall
+    time would be on an idle core, since a shared machine makes wall time noisy."""
+    lat, cpu = [], []
     for _ in range(repeat):
         for it in items:
-            t0 = time.perf_counter()
+            c0, t0 = time.thread_time(), time.perf_counter()
             fn(it)
             lat.append(1e3 * (time.perf_counter() - t0))
-    return float(np.median(lat)), float(np.percentile(lat, 95))
+            cpu.append(1e3 * (time.thread_time() - c0))
+    return float(np.median(lat)), float(np.percentile(lat, 95)), float(np.median(cpu))
+
+
+def _load() -> str:
+    try:
+        return f"load avg {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs"
+    except OSError:
+        return ""
 
 
 def classifier_figures() -> dict:
@@ -97,9 +108,9 @@ def classifier_figures() -> dict:
         rows.append(_row("recall, shipped on whole CSV", None, full["recall"], ""))
         frames = [Xn[i] * 400 + 300 for i in range(0, len(Xn), max(1, len(Xn) // 300))]
         clf.confidence(frames[0])
-        med, p95 = _latency(clf.confidence, frames)
-        out["latency_ms"] = {"median": med, "p95": p95}
-        rows.append(_row("latency per hand [ms], median", None, med, f"p95 {p95:.3f} ms, numpy"))
+        med, p95, cpu = _latency(clf.confidence, frames)
+        out["latency_ms"] = {"median": med, "p95": p95, "cpu_median": cpu}
+        rows.append(_row("latency per hand [ms], median", None, med, f"p95 {p95:.3f} ms, CPU {cpu:.3f} ms; numpy"))
     out["rows"] = rows
     return out
 
@@ -128,10 +139,12 @@ def speech_figures() -> dict:
         for c in ("tight", "high"):
             rows.append(_row(f"{c} P / R, {Path(path).name}", PAPER["speech"][c]["precision"], sc[c]["precision"],
                              f"R {sc[c]['recall']:.3f} vs paper {PAPER['speech'][c]['recall']:.3f}"))
-    med, p95 = _latency(clf.classify, all_sentences)
-    out["latency_ms"] = {"median": med, "p95": p95, "sentences": len(all_sentences)}
-    rows.append(_row("transcript -> intent [ms], median", PAPER["speech"]["latency_ms"], med,
-                     f"p95 {p95:.1f} ms; paper's 2.4 s includes cloud speech-to-text"))
+    med, p95, cpu = _latency(clf.classify, all_sentences)
+    out["latency_ms"] = {"median": med, "p95": p95, "cpu_median": cpu, "sentences": len(all_sentences),
+                         "machine": _load()}
+    rows.append(_row("transcript -> intent [ms], median wall", PAPER["speech"]["latency_ms"], med,
+                     f"p95 {p95:.1f} ms; {_load()}; paper's 2.4 s includes cloud STT"))
+    rows.append(_row("transcript -> intent [ms], median CPU", None, cpu, "1 torch thread: = wall time on an idle core"))
     out["rows"] = rows
     out["classes"] = list(INTENTS)
     return out
