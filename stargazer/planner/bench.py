@@ -3,7 +3,9 @@
 Both planners run closed loop on the same subject trajectories, in one run: hands moving
 over the workbench at 0.1, 0.3 and 0.5 m/s, the instructor's face, pointing targets that
 jump between objects, a look from the top, and an orbit.  Each planner tick (10 Hz) feeds
-the Ruckig :class:`~stargazer.robot.smoother.JointSmoother`; its 1 kHz output is what the
+the Ruckig :class:`~stargazer.robot.smoother.JointSmoother` (ours: the whole horizon through
+``follow``; the baseline: its next pose as a resting target through ``set_target``, like the
+prototype's pose servo); its 1 kHz output is what the
 arm would receive and is checked by a :class:`~stargazer.robot.limits_check.LimitMonitor`
 against the arm's published limits.  Framing error is measured on the *smoothed* camera
 pose against the true subject at every video frame (30 fps)::
@@ -148,7 +150,10 @@ def _run_one(planner, scen: Scenario, kin, dt: float, baseline: bool) -> dict:
         failed = res.status != "ok"
         failures += failed
         rejected0 = sm.rejected
-        sm.set_target(res.q, res.dq)
+        if baseline:
+            sm.set_target(res.q, res.dq)  # the prototype's pose target, velocity 0
+        else:
+            sm.follow(res.trajectory, res.dt)  # Ruckig tracks the whole planned horizon
         bad = 0
         for i in range(sub):
             out = sm.update()

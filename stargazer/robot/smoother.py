@@ -13,6 +13,27 @@ Input, update, output, like Ruckig itself::
     sm.stop()                           # jerk-limited deceleration to rest
     sm.resume()                         # go on towards the last target
 
+Following a whole plan instead of one waypoint (what the session and bench do for our
+receding-horizon planner)::
+
+    res = planner.update(PlannerInput(t, out.q, out.dq, request))
+    sm.follow(res.trajectory, res.dt)   # C2 reference through the horizon, from the current state
+    for _ in range(100):
+        out = sm.update()               # Ruckig onto the reference's next sample
+
+``set_target`` is time-optimal: Ruckig reaches the waypoint as fast as the limits allow and,
+if no new target comes, brakes, so a 10 Hz waypoint stream accelerates and brakes at full jerk
+every cycle.  ``follow`` instead builds a :class:`Reference`: the plan's own quintic spline
+through its waypoints (at rest at the horizon's end) plus a quintic correction that starts at
+the smoother's current position, velocity *and* acceleration and fades out within ``blend``
+(0.3 s), so a re-plan never steps the acceleration and a plan that disagrees with the current
+motion is joined smoothly.  At every ``update`` Ruckig computes the jerk-limited trajectory
+that reaches the reference's state (position, velocity, acceleration) ``lookahead`` (one
+sample) ahead in exactly that time (``minimum_duration``) and the stream takes its first sample.
+When the reference is within the limits Ruckig reproduces it; when it is not (a jump, after a
+stop) the look-ahead grows until the reference can be reached on time, and Ruckig's limits
+win.  Either way only Ruckig's output reaches the arm.
+
 Guarantees, checked on every new trajectory before it is followed:
 
 * velocity, acceleration and jerk stay within :attr:`JointSmoother.limits` (Ruckig);
@@ -23,17 +44,27 @@ Guarantees, checked on every new trajectory before it is followed:
   keeps following the previous (known-safe) trajectory, or brakes.
 
 ``intermediate_positions`` is never used.  The trajectory is computed with
-``Ruckig.calculate`` and sampled exactly at ``k * dt``.
+``Ruckig.calculate`` and sampled exactly at ``k * dt``.  While following a plan it is
+recomputed every sample from the current state (each one checked the same way), so the stream
+is C2 with every jerk inside the limit.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 import ruckig
 
 from .kinematics import Limits
+
+#: default look-ahead (s) of :meth:`JointSmoother.follow`: Ruckig aims this far ahead on the
+#: reference (one sample: where the reference is within the limits the stream *is* the reference)
+LOOKAHEAD = 0.001
+#: default time (s) in which a followed reference joins the plan from the current state
+BLEND = 0.3
 
 
 @dataclass(frozen=True)
@@ -69,6 +100,94 @@ class SmootherOutput:
     ddq: np.ndarray
 
 
+class Reference:
+    """A C2 joint reference for a plan: the plan's spline plus a blend from the current state.
+
+    ``waypoints[k]`` is planned for ``t0 + times[k]`` (``times`` increasing; entries <= 0 are
+    in the past, e.g. the plan's row 0).  The plan's own path is a quintic spline through all
+    waypoints, at rest on the last one (and held there).  The reference starts exactly at the
+    state ``(q0, dq0, ddq0)`` at ``t0`` and converges onto the plan's spline within ``blend``
+    seconds (a quintic correction that starts with the mismatch in position, velocity and
+    acceleration and ends at zero with zero rate), so a new plan never steps the acceleration
+    and a plan that disagrees with the current motion is joined smoothly instead of at the
+    next waypoint.  ``blend=None`` instead interpolates the future waypoints exactly, starting
+    in the given state (stiffer: the plan's first step must be feasible from that state)::
+
+        ref = Reference(0.0, q, dq, ddq, trajectory, times=0.1 * np.arange(N + 1), blend=0.3)
+        q_ref, dq_ref, ddq_ref = ref.at(0.25)
+    """
+
+    def __init__(self, t0: float, q0, dq0, ddq0, waypoints, times, blend: float | None = BLEND):
+        from scipy.interpolate import make_interp_spline
+
+        q0, dq0, ddq0 = (np.asarray(v, float) for v in (q0, dq0, ddq0))
+        y = np.atleast_2d(np.asarray(waypoints, float))
+        x = np.asarray(times, float)
+        if len(x) != len(y) or len(x) == 0 or np.any(np.diff(x) <= 0) or x[-1] <= 0:
+            raise ValueError("a reference needs waypoints at increasing times, the last one in the future")
+        zero = np.zeros_like(q0)
+        if blend is None:
+            # through the future waypoints, starting exactly in the given state
+            keep = x > 0.25 * (x[-1] / max(len(x) - 1, 1)) if len(x) > 1 else x > 0
+            keep[-1] = True
+            x, y = np.concatenate([[0.0], x[keep]]), np.vstack([q0, y[keep]])
+            start = [(1, dq0), (2, ddq0)]
+        else:
+            start = [(3, zero), (4, zero)]
+        if len(x) == 1:  # a single waypoint: the plan is to rest there
+            x, y = np.array([x[0] - 1.0, x[0]]), np.vstack([y[0], y[0]])
+        # the plan's path: free (natural) at its start, at rest at its end
+        spl = make_interp_spline(x, y, k=5, bc_type=(start, [(1, zero), (2, zero)]))
+        starts = x[:-1]
+        # Taylor coefficients per interval: c[i, m] = spl^(m)(x_i) / m!
+        self._c = np.stack([spl(starts, m) / math.factorial(m) for m in range(6)], axis=1)
+        self._x = starts
+        self._xend = float(x[-1])
+        self._end = y[-1].copy()
+        self._m = np.arange(6, dtype=float)
+        self.t0 = float(t0)
+        # correction e(s) = sum b_m s^m: (q0, dq0, ddq0) - plan at s = 0, down to zero at s = blend
+        T = 1e-6 if blend is None else max(float(blend), 1e-6)
+        p0, v0, a0 = self._plan(0.0)
+        e, v, a = q0 - p0, dq0 - v0, ddq0 - a0
+        self._blend = T
+        self._b = np.stack([e, v, a / 2,
+                            (-20 * e - 12 * v * T - 3 * a * T**2) / (2 * T**3),
+                            (30 * e + 16 * v * T + 3 * a * T**2) / (2 * T**4),
+                            (-12 * e - 6 * v * T - a * T**2) / (2 * T**5)])
+        self.duration = max(self._xend, T)
+
+    @property
+    def t_end(self) -> float:
+        """From here on the reference rests at :attr:`end`."""
+        return self.t0 + self.duration
+
+    @property
+    def end(self) -> np.ndarray:
+        return self._end.copy()
+
+    def _poly(self, c: np.ndarray, h: float):
+        m = self._m
+        hp = h ** m  # 1, h, h^2, ... h^5
+        return hp @ c, (m[1:] * hp[:-1]) @ c[1:], (m[2:] * (m[2:] - 1) * hp[:-2]) @ c[2:]
+
+    def _plan(self, s: float):
+        if s >= self._xend:
+            z = np.zeros_like(self._end)
+            return self._end.copy(), z, z.copy()
+        i = max(int(np.searchsorted(self._x, s, side="right")) - 1, 0)
+        return self._poly(self._c[i], s - self._x[i])
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q, dq, ddq)`` at time ``t`` (clamped to the start; at rest after :attr:`t_end`)."""
+        s = max(float(t) - self.t0, 0.0)
+        q, dq, ddq = self._plan(s)
+        if s < self._blend:
+            e, de, dde = self._poly(self._b, s)
+            q, dq, ddq = q + e, dq + de, ddq + dde
+        return q, dq, ddq
+
+
 class JointSmoother:
     """Jerk-limited 1 kHz joint stream towards the latest target.
 
@@ -76,9 +195,14 @@ class JointSmoother:
     (see :data:`CAMERA_SCALE`; pass ``scale=NO_SCALE`` to use them as given).
     """
 
-    def __init__(self, limits: Limits, q0, dt: float = 0.001, scale: SafetyScale = CAMERA_SCALE):
+    def __init__(self, limits: Limits, q0, dt: float = 0.001, scale: SafetyScale = CAMERA_SCALE,
+                 lookahead: float = LOOKAHEAD, blend: float | None = BLEND):
         self.limits = scale.apply(limits)
         self.dt = float(dt)
+        #: how far ahead on a followed reference Ruckig aims (s, at least one sample)
+        self.lookahead = max(float(lookahead), self.dt)
+        #: how long a followed plan's reference takes to converge from the current state onto the plan (s)
+        self.blend = None if blend is None else float(blend)
         n = len(self.limits.lower)
         self.n = n
         q0 = np.asarray(q0, float)
@@ -95,6 +219,9 @@ class JointSmoother:
         self._target_dq = np.zeros(n)
         self._pending = False
         self._stopped = False
+        self._ref: Reference | None = None
+        self._finp: ruckig.InputParameter | None = None
+        self._level = 0
         #: targets whose trajectory was rejected (would leave the position range or failed)
         self.rejected = 0
 
@@ -108,14 +235,52 @@ class JointSmoother:
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
             self.rejected += 1
             return  # a NaN target never moves the arm
+        self._ref = None  # a waypoint replaces a followed plan
+        self._target_q, self._target_dq = self._clamp(q, dq)
+        self._pending = True
+
+    def follow(self, trajectory, dt: float, t0: float | None = None) -> None:
+        """Follow a plan: ``trajectory[k]`` is the joint position at ``t0 + k * dt``.
+
+        ``trajectory`` is a planner horizon, (N + 1, n) with row 0 the state the plan started
+        from (e.g. ``PlanResult.trajectory`` / ``.dt``); ``t0`` is on this smoother's clock
+        (default: now, :attr:`t`).  Waypoints not after now are dropped; the reference starts
+        at the smoother's current position, velocity and acceleration, so following a new plan
+        never steps the acceleration.  Takes effect at the next :meth:`update`; replaces any
+        :meth:`set_target`.  A non-finite or malformed plan is rejected (counted in
+        :attr:`rejected`) and the previous target or plan is kept.
+        """
+        traj = np.asarray(trajectory, float)
+        dt = float(dt)
+        if traj.ndim != 2 or traj.shape[1] != self.n or len(traj) < 2:
+            raise ValueError(f"trajectory must be (N + 1, {self.n}) with N >= 1, got shape {traj.shape}")
+        if not (math.isfinite(dt) and dt > 0) or not np.all(np.isfinite(traj)):
+            self.rejected += 1
+            return
+        t0 = self.t if t0 is None else float(t0)
+        times = t0 + dt * np.arange(len(traj)) - self.t
+        if times[-1] <= 0:  # the whole plan is in the past: rest at its end
+            self.set_target(traj[-1])
+            return
+        lim = self.limits
+        pts = np.clip(traj, lim.lower, lim.upper)
+        self._ref = Reference(self.t, self._q, self._dq, self._ddq, pts, times, blend=self.blend)
+        self._pending = False
+
+    @property
+    def following(self) -> bool:
+        """True while a plan given to :meth:`follow` is being followed."""
+        return self._ref is not None
+
+    def _clamp(self, q, dq):
+        """Target (q, dq) clamped into the range, with a speed from which braking fits in it."""
         lim = self.limits
         q = np.clip(q, lim.lower, lim.upper)
         dq = np.clip(dq, -lim.velocity, lim.velocity)
         # braking from (q, dq) must fit in the range: v^2/(2a) + v*a/(2j) <= room
         room = np.where(dq > 0, lim.upper - q, q - lim.lower)
         dq = np.sign(dq) * np.minimum(np.abs(dq), self._max_speed_with_room(np.maximum(room, 0.0)))
-        self._target_q, self._target_dq = q, dq
-        self._pending = True
+        return q, dq
 
     def reset(self, q, dq=None, ddq=None) -> None:
         """Restart from a measured state (e.g. after a teleport); the target becomes ``q``."""
@@ -126,6 +291,7 @@ class JointSmoother:
         self._dq = np.zeros(self.n) if dq is None else np.clip(np.asarray(dq, float), -self.limits.velocity, self.limits.velocity)
         self._ddq = np.zeros(self.n) if ddq is None else np.clip(np.asarray(ddq, float), -self.limits.acceleration, self.limits.acceleration)
         self._traj = None
+        self._ref = None
         self._target_q, self._target_dq = self._q.copy(), np.zeros(self.n)
         self._pending = False
         if self._stopped or not self.at_rest:
@@ -138,9 +304,17 @@ class JointSmoother:
             self._plan_stop()
 
     def resume(self) -> None:
-        """Leave the stop and head for the last target again."""
+        """Leave the stop and head for the last target again.
+
+        A plan that was being followed is stale after a stop (the arm stood still while its
+        time ran on), so the smoother heads, time-optimally, for the plan's end at rest
+        until the next :meth:`follow`.
+        """
         if self._stopped:
             self._stopped = False
+            if self._ref is not None:
+                self._target_q, self._target_dq = self._clamp(self._ref.end, np.zeros(self.n))
+                self._ref = None
             self._pending = True
 
     # -- state ---------------------------------------------------------------------------
@@ -154,6 +328,10 @@ class JointSmoother:
 
     @property
     def target(self) -> tuple[np.ndarray, np.ndarray]:
+        """The (position, velocity) being steered to: the waypoint, or the followed plan's point ahead."""
+        if self._ref is not None:
+            q, dq, _ = self._ref.at(self.t + self.lookahead)
+            return self._clamp(q, dq)
         return self._target_q.copy(), self._target_dq.copy()
 
     def output(self) -> SmootherOutput:
@@ -162,7 +340,15 @@ class JointSmoother:
     # -- update --------------------------------------------------------------------------
     def update(self) -> SmootherOutput:
         """Advance one ``dt`` and return the new sample."""
-        if self._pending and not self._stopped:
+        if self._ref is not None and not self._stopped:
+            if self._plan_follow():
+                # a fresh trajectory from this very state: take its first sample (or its end,
+                # the reference's next state, when Ruckig reaches that within one sample)
+                self.t += self.dt
+                self._traj_t = min(self.dt, self._traj.duration)
+                self._sample(self._traj_t)
+                return self.output()
+        elif self._pending and not self._stopped:
             self._pending = False
             self._plan_target()
         self.t += self.dt
@@ -209,7 +395,7 @@ class JointSmoother:
         traj = ruckig.Trajectory(self.n)
         try:
             res = self._otg.calculate(inp, traj)
-        except RuntimeError:
+        except (RuntimeError, ruckig.RuckigError):  # e.g. a target state that must overshoot a limit
             return None
         if res not in (ruckig.Result.Working, ruckig.Result.Finished):
             return None
@@ -236,6 +422,66 @@ class JointSmoother:
                 self._plan_stop()
             return  # keep following the previous, known-safe trajectory
         self._set_traj(traj)
+
+    def _plan_follow(self) -> bool:
+        """Ruckig from the current state onto the reference, reaching it on time.
+
+        The target is the reference's state ``lookahead`` ahead, to be reached in exactly that
+        time (``minimum_duration``).  If the limits make that impossible (a plan that asks
+        more than the arm may do, a jump, the way back after a stop), aiming at a fast
+        moving point so close would make Ruckig back up for a run-up, so the look-ahead is
+        doubled until the reference point can be reached on time, up to the plan's end at
+        rest.  The last level found is where the next sample starts searching (one lower).
+        Returns whether a new trajectory (starting now) was set.
+        """
+        ref = self._ref
+        if self.t + self.lookahead >= ref.t_end:
+            # the plan has run out (no new one came): settle on its end, time-optimally
+            self._target_q, self._target_dq = self._clamp(ref.end, np.zeros(self.n))
+            self._ref = None
+            self._plan_target()
+            return False
+        inp = self._finp
+        if inp is None:
+            inp = self._finp = self._input()
+        inp.current_position = self._q.tolist()
+        inp.current_velocity = self._dq.tolist()
+        inp.current_acceleration = self._ddq.tolist()
+        lim = self.limits
+        level = max(self._level - 1, 0)
+        traj = None
+        while True:
+            horizon = self.lookahead * 2.0**level
+            last = self.t + horizon >= ref.t_end
+            if last:
+                horizon = max(ref.t_end - self.t, self.dt)
+            q, dq, ddq = ref.at(self.t + horizon)
+            q2, dq2 = self._clamp(q, dq)
+            # the reference's acceleration, unless clamping changed the position or velocity
+            ddq = np.where((q2 == q) & (dq2 == dq), np.clip(ddq, -lim.acceleration, lim.acceleration), 0.0)
+            inp.target_position = q2.tolist()
+            inp.target_velocity = dq2.tolist()
+            inp.target_acceleration = ddq.tolist()
+            inp.minimum_duration = horizon
+            cand = self._calc(inp)
+            if cand is None and np.any(ddq != 0):
+                inp.target_acceleration = [0.0] * self.n
+                cand = self._calc(inp)
+            if cand is not None:
+                traj = cand
+                if cand.duration <= horizon * (1 + 1e-6) + 1e-9:
+                    break  # on time
+            if last:
+                break
+            level += 1
+        self._level = level
+        if traj is None:
+            self.rejected += 1
+            if self._traj is None:
+                self._plan_stop()
+            return False  # keep the previous (checked) trajectory
+        self._set_traj(traj)
+        return True
 
     def _plan_stop(self) -> None:
         if self.at_rest:
