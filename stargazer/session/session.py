@@ -350,10 +350,15 @@ class Session:
                     status = "invalid"
             if status == "ok":
                 self.watchdog.feed("planner", t)
+            # the planner's own verdict when it gives one, else: failing 3 cycles running
+            self._not_ok = 0 if status == "ok" else self._not_ok + 1
+            infeasible = getattr(res, "infeasible", None)
+            if infeasible is None:
+                infeasible = self._not_ok >= 3
             try:
                 from ..director.director import PlannerFeedback
 
-                self._feedback = PlannerFeedback(status=status, infeasible=bool(getattr(res, "infeasible", False)))
+                self._feedback = PlannerFeedback(status=status, infeasible=bool(infeasible))
             except Exception:
                 self._feedback = None
         else:
@@ -668,6 +673,7 @@ class Session:
         self._last_sent = self.q0.copy()
         self._backend_ok_since = 0.0
         self._backend_failed = False
+        self._not_ok = 0
         self.t_now = 0.0
         self._dropped_joints = 0
         self._zoom = 1.0
