@@ -230,9 +230,11 @@ class CameraPlanner:
             Q = x[: 7 * N].reshape(N, 7)
             rstatus = stats.get("return_status")
             ok = bool(stats.get("success", False)) or rstatus == "Solved_To_Acceptable_Level"
-            if not ok and rstatus == "Maximum_Iterations_Exceeded" and cfg.accept_capped:
+            if not ok and rstatus in _CAPPED and cfg.accept_capped:
                 # real-time iteration: a capped but feasible iterate improves on the warm start,
-                # and the next tick continues from it (the limits are checked below)
+                # and the next tick continues from it (the limits are checked below).  Stopped
+                # by the clock counts too: on a loaded machine, discarding it would freeze the
+                # camera (fallback -> cold multipliers -> slower solve -> fallback ...)
                 ok = True
                 self.capped += 1
             if not ok or elapsed > cfg.time_limit * 1.5 or not np.all(np.isfinite(Q)):
@@ -430,6 +432,10 @@ class CameraPlanner:
                 "ipopt.acceptable_tol": 1e-3,
                 "ipopt.acceptable_iter": 3,
                 "ipopt.mu_strategy": "adaptive",
+                # Mehrotra probing: one extra back-solve per iteration for the barrier update,
+                # instead of the quality-function search (several back-solves, ~40 % of a solve
+                # here); it also converges in fewer iterations on this problem
+                "ipopt.mu_oracle": "probing",
                 "ipopt.warm_start_init_point": "yes",
                 "ipopt.warm_start_bound_push": 1e-6,
                 "ipopt.warm_start_mult_bound_push": 1e-6,
@@ -539,6 +545,10 @@ class CameraPlanner:
 
         put("table_z", getattr(req, "table_z", WORKCELL.table_z))
         return p
+
+
+#: IPOPT stops that leave a usable (bounded, checked) iterate
+_CAPPED = ("Maximum_Iterations_Exceeded", "Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded")
 
 
 class _SolveFailed(Exception):
