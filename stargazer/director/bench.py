@@ -9,7 +9,9 @@ two-hand orbit, speech, reset, subject lost, planner infeasible) sampled at the 
 * ``flag logic``: the prototype's style, a chain of if/elif over cue flags (no tree, no
   hold times beyond counters): what a hand-written mode switch costs.
 
-Target: p99 of ``director.tick`` <= 0.5 ms.
+Target: p99 of ``director.tick`` <= 0.5 ms.  Also printed: the per-tick best of three passes
+over the stream (each tick's own cost, with most of a loaded machine's preemption and cache
+interference filtered out); the verdict still uses the single measured pass.
 """
 
 from __future__ import annotations
@@ -164,6 +166,17 @@ def run(args: argparse.Namespace) -> int:
         shots_seen[out.shot] = shots_seen.get(out.shot, 0) + 1
         for path, st in out.snapshot.statuses.items():
             table[(i, path)] = st
+    # the same stream twice more on fresh directors: the per-tick best of the three passes
+    # is the tick's own cost with the other engineers' load mostly filtered out
+    passes = [ours.samples]
+    for _ in range(2):
+        dp, tp = Director.load(args.tree, lib), _Timer()
+        for _t, c, fb in stream:
+            with tp:
+                dp.tick(c, fb)
+        dp.close()
+        passes.append(tp.samples)
+    best = np.min(np.asarray(passes, float), axis=0)
     # tree alone: the same director, timing root.tick without the request computation
     d2 = Director.load(args.tree, lib)
     for i, (_t, c, fb) in enumerate(stream):
@@ -191,6 +204,7 @@ def run(args: argparse.Namespace) -> int:
             step(c)
 
     rows = [("director.tick (ours, incl. shot requests)", _stats(ours.samples)),
+            ("  per-tick best of 3 passes (ours)", _stats([tuple(r) for r in best])),
             ("  tree only (ours, py_trees tick)", _stats(tree_only.samples)),
             ("bare py_trees, same shape (baseline)", _stats(bare_ns.samples)),
             ("prototype-style flag logic (baseline)", _stats(flag_ns.samples))]
@@ -201,13 +215,13 @@ def run(args: argparse.Namespace) -> int:
     p99, cpu99 = rows[0][1]["p99_ms"], rows[0][1]["cpu_p99_ms"]
     verdict = "PASS" if p99 <= TARGET_P99_MS else ("PASS on CPU time (wall p99 includes preemption)" if cpu99 <= TARGET_P99_MS else "MISS")
     print(f"target p99 <= {TARGET_P99_MS} ms: {verdict} (wall p99 {p99:.3f} ms, CPU p99 {cpu99:.3f} ms); "
-          f"ours / bare py_trees p50 = {rows[0][1]['p50_ms'] / max(rows[2][1]['p50_ms'], 1e-9):.1f}x; "
+          f"ours / bare py_trees p50 = {rows[0][1]['p50_ms'] / max(rows[3][1]['p50_ms'], 1e-9):.1f}x; per-tick best of 3 passes: CPU p99 {rows[1][1]['cpu_p99_ms']:.3f} ms; "
           f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     print("shots over the stream: " + ", ".join(f"{k} {v}" for k, v in sorted(shots_seen.items())))
     if args.json:
         Path(args.json).write_text(json.dumps({
             "tree": args.tree, "ticks": len(stream), "rate_hz": args.rate, "target_p99_ms": TARGET_P99_MS,
-            "ours": rows[0][1], "ours_tree_only": rows[1][1], "bare_py_trees": rows[2][1], "flag_logic": rows[3][1],
+            "ours": rows[0][1], "ours_best_of_3": rows[1][1], "ours_tree_only": rows[2][1], "bare_py_trees": rows[3][1], "flag_logic": rows[4][1],
             "pass": p99 <= TARGET_P99_MS, "pass_cpu": cpu99 <= TARGET_P99_MS, "shots": shots_seen,
             "load_average": os.getloadavg()[0]}, indent=2))
         print(f"wrote {args.json}")
