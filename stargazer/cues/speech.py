@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import threading
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -121,8 +122,13 @@ class Embedder:
         return np.concatenate(parts, axis=1) / np.float32(np.sqrt(len(parts)))
 
 
+_PUNCT = re.compile(r"[^\w'\- ]+")
+
+
 def _clean(text: str) -> str:
-    return " ".join(str(text).split())
+    """Whitespace-collapsed text without punctuation (speech recognisers produce none, so the
+    head is trained and run on the same form)."""
+    return " ".join(_PUNCT.sub(" ", str(text)).split())
 
 
 @dataclass
@@ -251,7 +257,7 @@ def read_speech_tsv(path: str | Path) -> list[LabelledSentence]:
         if label not in INTENTS:
             raise UserError(f"label must be one of tight, high, none; found '{label}'{did_you_mean(label, INTENTS)}",
                             Location(path, n, 1))
-        sentence = _clean(fields[si])
+        sentence = " ".join(fields[si].split())
         if not sentence:
             raise UserError("empty sentence", Location(path, n, 1))
         rows.append(LabelledSentence(label, sentence, n, fields[fi].strip() if fi is not None else ""))

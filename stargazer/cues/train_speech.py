@@ -40,7 +40,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .speech import (DEFAULT_HEAD, DEFAULT_TRAIN_TSV, INTENTS, MODELS_DIR, Embedder, IntentClassifier,
+from .speech import (_clean, DEFAULT_HEAD, DEFAULT_TRAIN_TSV, INTENTS, MODELS_DIR, Embedder, IntentClassifier,
                      per_class_scores, read_speech_tsv)
 
 DEFAULT_TEST_FILES = {"dev": MODELS_DIR / "speech_dev.tsv", "holdout": MODELS_DIR / "speech_holdout.tsv",
@@ -105,7 +105,7 @@ def train_speech(data: str | Path | None = None, out_path: str | Path | None = D
         progress(f"embedding {len(rows)} training sentences")
     emb = embedder or Embedder.shared()
     t0 = time.perf_counter()
-    E = emb.features([r.sentence for r in rows])
+    E = emb.features([_clean(r.sentence) for r in rows])
     labels = [r.label for r in rows]
     y = np.array([INTENTS.index(l) for l in labels])
     fold = family_folds([r.family for r in rows], labels, folds, seed)

@@ -115,6 +115,30 @@ fam("none", "move-things", "move the lamp closer to {o}", "pull the bench over h
 fam("tight", "attention-how", "pay more attention to how I hold {o}", "pay more attention to the way I cut {o}", "give some extra attention to how my fingers move", "pay extra attention to how I press {o}", "more attention on how I shape {o}, please")
 fam("none", "skip-ahead", "we'll zoom through the sanding quickly", "let's speed through the boring bit", "fast forward past the drying", "skip ahead to the painting", "let's rush through this step")
 
+fam("tight", "see-how-small", "see how small {o} is", "notice how tiny {o} is, let's get closer", "look how thin {o} is up close", "you can see how fine {o} is when we get close")
+fam("tight", "zoom-variants", "zoom closer on {o}", "a bit more zoom on {o}", "zoom way in", "more zoom please")
+fam("tight", "camera-closer", "camera, come closer", "bring the camera closer to {o}", "could the camera move nearer to my hands", "move the camera in near {o}")
+fam("tight", "cant-see", "I'm not sure you can see {o} from there", "it's probably too small to see on the video, let's go in", "viewers won't see {o} unless we get closer", "from back there you'll miss {o}")
+fam("tight", "study", "study {o} carefully", "study how my fingers grip {o}", "study the shape of {o} closely", "carefully study this step")
+fam("tight", "close-eye", "keep a close eye on {o}", "keep your eyes on my fingertips", "eyes on {o}, watch closely", "keep a close eye on how I turn {o}")
+fam("high", "as-seen-from-above", "show the bench as seen from above", "this is what it looks like from above", "how {o} looks from up above", "here's how it looks seen from above")
+fam("high", "overhead-variants", "overhead please", "go overhead", "take it overhead", "let's get overhead on {o}")
+fam("high", "top-down-variants", "top down would be better here", "can we go top-down", "a top down angle on {o}", "let's do this one top down")
+fam("high", "look-down-variants", "look down at it from the top", "let's look down on it", "peek down on {o} from above", "let's look down over the whole thing")
+fam("high", "layout-overview", "to show the layout, go up high", "we need to see the arrangement from high up", "to see the pattern, view it from overhead", "for the layout, a view from above works best")
+fam("high", "high-camera", "camera up high please", "move the camera high and look down", "raise the camera above my head and point it down", "lift the camera up over the bench")
+fam("none", "steps-lego", "snap the two bricks together", "slot the axle through the wheel", "press the plate down firmly", "add the red piece on the left side")
+fam("none", "steps-clay", "wait until the clay is leather hard", "wet your hands before centering", "trim the foot with the loop tool", "smooth the rim with a sponge")
+fam("none", "steps-elec", "connect the red wire to the plus terminal", "heat the pad before adding solder", "clip the extra leg off", "check the polarity of {o}")
+fam("none", "steps-cook", "preheat the oven", "chop the onion finely", "season with salt and pepper", "let the dough rise for an hour")
+fam("none", "steps-hmd", "put on the headset and adjust the strap", "pair the controllers", "set the play area boundary", "clean the lenses with a soft cloth")
+fam("none", "steps-skate", "put the bearings into the wheels", "screw the truck onto the deck", "cut the grip tape along the edge", "tighten the axle nut")
+fam("none", "close-other2", "it's close to done", "that's close enough", "close the app on the headset", "stay close to the line when cutting")
+fam("none", "eye-other", "keep an eye on the time", "keep an eye on the oven", "by eye it looks level", "the eye of the needle is small")
+fam("none", "from-above-other", "the light comes from above", "dust falls from above so cover it", "the rule from above still applies", "the order comes from above")
+fam("none", "down-other", "write down the measurements", "calm down, it's easy", "press down firmly on {o}", "slow down when you reach the corner")
+fam("none", "camera-other", "the headset has four tracking cameras", "scan the code with your phone camera", "the camera app needs permission", "keep the tracking camera clean")
+
 rows = []
 for label, fams in F.items():
     for name, templates in fams:
