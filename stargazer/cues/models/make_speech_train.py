@@ -4,162 +4,170 @@ Run: python stargazer/cues/models/make_speech_train.py stargazer/cues/models/spe
 (seeded, so the output is reproducible).  A family is one way of phrasing an intent; the
 family-grouped folds of `stargazer train speech` hold whole families out.
 """
-import random
-rng = random.Random(7)
-OBJ = {
- "lego": ["the brick", "this plate", "the axle", "the small gear", "the connector peg", "the hinge piece"],
- "skate": ["the truck", "the bearing", "the grip tape", "the kingpin", "the bushing", "the deck edge"],
- "clay": ["the rim", "the wall of the bowl", "the coil", "the foot of the pot", "the handle joint", "the glaze"],
- "hmd": ["the strap", "the lens spacer", "the headset cable", "the face cushion", "the tracking camera", "the battery clip"],
- "cook": ["the dough", "the onion", "the knife edge", "the sauce", "the crust", "the pastry fold"],
- "elec": ["the solder joint", "the resistor", "this pin", "the LED", "the header", "the capacitor leg"],
- "wood": ["the dovetail", "the grain", "the stitch", "the seam", "the glue line", "the chamfer"],
-}
-ALL = [o for v in OBJ.values() for o in v]
-PRE = ["", "", "", "okay ", "so ", "now ", "alright, ", "and ", "right, ", "here "]
-SUF = ["", "", "", "", " please", " for a second", " now", " here"]
 
-F = {"tight": [], "high": [], "none": []}
-def fam(label, name, *templates):
-    F[label].append((name, templates))
 
-# ---------------- tight framing
-fam("tight", "closer-look", "take a closer look at {o}", "let's have a closer look at {o}", "have a closer look here", "we need a closer look at {o}")
-fam("tight", "look-closely", "look closely at {o}", "if you look really closely at {o} you will notice the gap", "look very closely at what happens to {o}", "you have to look closely to see it")
-fam("tight", "zoom-in", "zoom in on {o}", "can we zoom in a bit", "let's zoom into {o}", "zoom in so you can see {o}")
-fam("tight", "attention", "pay close attention to {o}", "watch carefully how I twist {o}", "pay attention to exactly how I press {o}", "watch very carefully what my fingers do")
-fam("tight", "detail", "here is a detail you need to see", "notice the fine detail on {o}", "the details matter here, look at {o}", "let me show you the small details of {o}")
-fam("tight", "get-closer", "get closer to {o}", "move in closer on {o}", "let's get in really close", "come in close on {o}")
-fam("tight", "close-up", "give me a close-up of {o}", "let's get a close-up here", "close-up on {o}", "a close-up shot of {o} would help")
-fam("tight", "small-part", "this part is really small so look carefully", "it's tiny, you have to look carefully", "you might not see it from far away so let's get nearer", "{o} is so small you can barely see it, let's go in")
-fam("tight", "up-close", "let me show you {o} up close", "up close you can see {o}", "see this up close", "let's see {o} up close")
-fam("tight", "focus-in", "let's focus in on {o}", "I want you to focus on this small part", "focus in on my hands", "let's focus on {o} up close")
-fam("tight", "inspect", "inspect {o} closely", "let's inspect this closely", "examine {o} carefully, right up close", "examine the surface of {o} in detail")
-fam("tight", "bigger", "make {o} bigger on the screen", "fill the frame with {o}", "let's see {o} larger", "magnify {o} so everyone can see")
-fam("tight", "precise-hands", "watch my fingertips very closely here", "see exactly how my fingertips press {o}", "observe precisely what my hand is doing with {o}", "follow my fingers closely as I fold {o}")
-fam("tight", "hard-to-see", "it's hard to see from here, let's get nearer", "can you see {o}? let's go closer", "from this far you can't really see {o}", "you can't see it well from back there, let's move in")
-fam("tight", "tight-shot", "tighter shot on {o}", "frame {o} tightly", "tighten up on my hands", "a tight shot of {o}")
-fam("tight", "look-closer", "look closer at {o}", "if you look closer, {o} has a little notch", "looking closer you can see {o}", "look a little closer here")
-fam("tight", "nearer-view", "a nearer view of {o}", "let's view {o} from nearer", "bring the view nearer to {o}", "we need a nearer look")
-fam("tight", "fine-work", "this is fine work so let's see it in detail", "this step is delicate, watch it in detail", "for this fiddly bit let's get a detailed view", "the delicate part comes now, see it in detail")
+def main(out_path: str) -> None:
+    import random
+    rng = random.Random(7)
+    OBJ = {
+     "lego": ["the brick", "this plate", "the axle", "the small gear", "the connector peg", "the hinge piece"],
+     "skate": ["the truck", "the bearing", "the grip tape", "the kingpin", "the bushing", "the deck edge"],
+     "clay": ["the rim", "the wall of the bowl", "the coil", "the foot of the pot", "the handle joint", "the glaze"],
+     "hmd": ["the strap", "the lens spacer", "the headset cable", "the face cushion", "the tracking camera", "the battery clip"],
+     "cook": ["the dough", "the onion", "the knife edge", "the sauce", "the crust", "the pastry fold"],
+     "elec": ["the solder joint", "the resistor", "this pin", "the LED", "the header", "the capacitor leg"],
+     "wood": ["the dovetail", "the grain", "the stitch", "the seam", "the glue line", "the chamfer"],
+    }
+    ALL = [o for v in OBJ.values() for o in v]
+    PRE = ["", "", "", "okay ", "so ", "now ", "alright, ", "and ", "right, ", "here "]
+    SUF = ["", "", "", "", " please", " for a second", " now", " here"]
 
-# ---------------- high angle
-fam("high", "from-above", "look from above", "let's look at {o} from above", "see {o} from above", "from above it looks like this")
-fam("high", "top-down", "a top-down view of {o}", "let's switch to a top down view", "top down on {o}", "view the whole thing top down")
-fam("high", "birds-eye", "here is a bird's eye view", "bird's-eye view of {o}", "show it from a bird's eye perspective", "a bird's eye view helps here")
-fam("high", "overhead", "let's get an overhead shot", "an overhead view of {o} helps", "view {o} from overhead", "overhead view please")
-fam("high", "from-the-top", "look at it from the top", "from the top you can see how {o} lines up", "let's see {o} from the top", "seen from the top it's a square")
-fam("high", "look-down", "look straight down at {o}", "look down on {o} from high up", "if we look down onto the table from up high", "looking straight down on the work")
-fam("high", "high-angle", "switch to a high angle", "a high angle shot of {o}", "show {o} from a higher angle", "let's take this from a high angle")
-fam("high", "map-view", "a plan view of the layout", "show the whole layout from overhead like a map", "like a map, see everything from above", "view the board like a floor plan")
-fam("high", "camera-up", "raise the camera up high and look down", "go up high and point down at {o}", "get the camera above {o}", "put the camera high above the table")
-fam("high", "directly-above", "from directly above you'll see the pattern", "directly above {o} you can see how it's aligned", "look at it directly from above", "right over the top, looking down")
-fam("high", "vertical", "a vertical view onto the bench", "look vertically down at {o}", "shoot straight down on {o}", "straight down view of {o}")
-fam("high", "up-top", "to see the arrangement, view it from up top", "from up top, {o} lines up", "an up top view of {o}", "let's see this from up top")
-fam("high", "ceiling", "imagine looking from the ceiling", "as if seen from the ceiling", "from the ceiling the pieces form a square", "a view from the ceiling down")
-fam("high", "top-view", "top view please", "give me the top view of {o}", "the top view shows the symmetry", "switch to the top view")
-fam("high", "downward-perspective", "a downward perspective on {o}", "let's look downward on the whole bench", "a downward view shows the layout", "view it downward from high above")
-fam("high", "over-the-shoulder-high", "look over the top of my hands from high up", "from high above my hands you see the pattern", "see my hands from high overhead", "up above my hands, looking down")
-fam("high", "aerial", "an aerial view of {o}", "let's get an aerial shot of the bench", "aerial perspective please", "like a drone shot, from way up")
+    F = {"tight": [], "high": [], "none": []}
+    def fam(label, name, *templates):
+        F[label].append((name, templates))
 
-# ---------------- none (ordinary narration + hard negatives)
-fam("none", "close-verb", "close the box", "now close the clamp", "close the case and screw it shut", "close the valve before you start", "close the cover over {o}")
-fam("none", "top-noun", "put {o} on top", "the top of the board is smooth", "place the top layer carefully", "the lid sits on top of {o}", "the top layer is the last one")
-fam("none", "looks-like", "it looks good", "looks like {o} is dry", "this looks a bit messy", "it looks like we are almost done", "that looks about right")
-fam("none", "zoom-other", "the motor zooms when you flip the switch", "we can discuss it on zoom after class", "the car zooms down the ramp", "join our zoom meeting on friday")
-fam("none", "above-location", "the shelf above the bench holds the screws", "hang it above the door", "keep the oven above two hundred degrees", "as I mentioned above, use fresh glue", "store {o} above the sink")
-fam("none", "high-other", "set the heat to high", "high quality glue works best", "the voltage is too high for {o}", "raise the stool a bit higher", "the water level is too high")
-fam("none", "closer-other", "move the pieces closer together", "bring the edges closer to each other", "we're closer to finishing now", "push {o} closer to the wall", "slide {o} closer to the middle")
-fam("none", "details-other", "I'll explain the details later", "don't worry about the details now", "the details are in the manual", "we'll skip the details for {o}")
-fam("none", "steps", "now attach {o}", "next we need {o}", "screw in {o}", "let it dry for ten minutes", "that's it for today", "first we prepare {o}", "then fix {o} in place", "repeat this for the other side")
-fam("none", "careful", "be careful, the iron is hot", "mind your fingers", "careful with the sharp edge", "wear gloves for this step")
-fam("none", "down-up", "put {o} down", "turn it upside down", "flip the board over", "pick {o} up from the table", "set {o} down on the mat")
-fam("none", "greetings", "thanks for watching", "welcome to the workshop", "hi everyone, today we build a skateboard", "see you next time", "let me know if you have questions")
-fam("none", "view-opinion", "from my perspective this is the easiest way", "in my view this glue is better", "from a beginner's point of view this is hard", "in my opinion {o} is the best part")
-fam("none", "overhead-other", "the overhead costs are low", "hang the tools on the overhead rack", "the overhead light is a bit dim", "lift {o} overhead to stretch")
-fam("none", "focus-lens", "adjust the focus wheel on the headset", "turn the dial until the lenses are in focus", "focus the projector before starting", "stay focused, this takes a while")
-fam("none", "look-at-doc", "look at the recipe for the amounts", "look at the instructions in the box", "have a look at the manual later", "look up the part number online")
-fam("none", "raise-lift", "lift {o} up", "raise the lid", "hold it up high so it drains", "lift the board off the bench")
-fam("none", "tighten", "tighten the screw", "tighten the strap of the headset", "tighten {o} a quarter turn", "tighten the kingpin nut")
-fam("none", "closely-other", "these two steps are closely related", "follow the instructions closely", "the pieces fit closely together", "stick closely to the recipe")
-fam("none", "topping", "add the topping at the end", "the top coat needs a day to cure", "top up the water", "sprinkle cheese on top")
-fam("none", "cover-shut", "shut the lid", "seal the jar tightly", "snap the cover shut on {o}", "put the lid back on")
-fam("none", "near-far", "keep {o} near the edge", "place the brick near the corner", "the switch is near the battery", "far from the heat is better")
-fam("none", "angle-other", "cut it at a forty five degree angle", "hold the knife at a shallow angle", "the angle of {o} should be ninety degrees", "bend {o} at a right angle")
-fam("none", "see-result", "you can see it works now", "as you can see the light turns on", "see, it spins freely", "now the headset fits nicely")
-fam("none", "small-other", "use a small brush for {o}", "a small amount of glue is enough", "cut the dough into small pieces", "the small screws go in the bag")
+    # ---------------- tight framing
+    fam("tight", "closer-look", "take a closer look at {o}", "let's have a closer look at {o}", "have a closer look here", "we need a closer look at {o}")
+    fam("tight", "look-closely", "look closely at {o}", "if you look really closely at {o} you will notice the gap", "look very closely at what happens to {o}", "you have to look closely to see it")
+    fam("tight", "zoom-in", "zoom in on {o}", "can we zoom in a bit", "let's zoom into {o}", "zoom in so you can see {o}")
+    fam("tight", "attention", "pay close attention to {o}", "watch carefully how I twist {o}", "pay attention to exactly how I press {o}", "watch very carefully what my fingers do")
+    fam("tight", "detail", "here is a detail you need to see", "notice the fine detail on {o}", "the details matter here, look at {o}", "let me show you the small details of {o}")
+    fam("tight", "get-closer", "get closer to {o}", "move in closer on {o}", "let's get in really close", "come in close on {o}")
+    fam("tight", "close-up", "give me a close-up of {o}", "let's get a close-up here", "close-up on {o}", "a close-up shot of {o} would help")
+    fam("tight", "small-part", "this part is really small so look carefully", "it's tiny, you have to look carefully", "you might not see it from far away so let's get nearer", "{o} is so small you can barely see it, let's go in")
+    fam("tight", "up-close", "let me show you {o} up close", "up close you can see {o}", "see this up close", "let's see {o} up close")
+    fam("tight", "focus-in", "let's focus in on {o}", "I want you to focus on this small part", "focus in on my hands", "let's focus on {o} up close")
+    fam("tight", "inspect", "inspect {o} closely", "let's inspect this closely", "examine {o} carefully, right up close", "examine the surface of {o} in detail")
+    fam("tight", "bigger", "make {o} bigger on the screen", "fill the frame with {o}", "let's see {o} larger", "magnify {o} so everyone can see")
+    fam("tight", "precise-hands", "watch my fingertips very closely here", "see exactly how my fingertips press {o}", "observe precisely what my hand is doing with {o}", "follow my fingers closely as I fold {o}")
+    fam("tight", "hard-to-see", "it's hard to see from here, let's get nearer", "can you see {o}? let's go closer", "from this far you can't really see {o}", "you can't see it well from back there, let's move in")
+    fam("tight", "tight-shot", "tighter shot on {o}", "frame {o} tightly", "tighten up on my hands", "a tight shot of {o}")
+    fam("tight", "look-closer", "look closer at {o}", "if you look closer, {o} has a little notch", "looking closer you can see {o}", "look a little closer here")
+    fam("tight", "nearer-view", "a nearer view of {o}", "let's view {o} from nearer", "bring the view nearer to {o}", "we need a nearer look")
+    fam("tight", "fine-work", "this is fine work so let's see it in detail", "this step is delicate, watch it in detail", "for this fiddly bit let's get a detailed view", "the delicate part comes now, see it in detail")
 
-fam("tight", "microscope", "let's look at {o} like under a microscope", "put {o} under the magnifying glass", "as if through a magnifier, see {o}", "a magnified view of {o}")
-fam("tight", "really-see", "I really want you to see how {o} fits", "so you can really see {o}, let's go in", "you need to really see what happens to {o} here", "I want you to see every little bit of {o}")
-fam("tight", "push-in", "go in on {o}", "push in on my hands", "punch in on {o}", "move the camera in on {o}")
-fam("high", "from-high-up", "from high up you see {o} in context", "let's view it from high up", "a high up view of the table", "let's go high up and look at {o}")
-fam("high", "hover-over", "hover right over {o} and look down", "position the camera over the table looking down", "over the bench, pointing down", "hang the view over {o}, facing down")
-fam("high", "top-perspective", "a top perspective of {o}", "the top perspective shows the layout", "from a top perspective {o} is easier to see", "switch to a top perspective")
-fam("none", "upper", "the upper layer goes first", "screw on the upper bracket", "use the upper shelf for {o}", "the upper part of {o} is thinner")
-fam("none", "closing", "some closing remarks before we finish", "the closing step is sanding {o}", "we are closing in on the end of the build", "close the window if it gets cold")
-fam("none", "top-other", "this glue has top quality", "top tip: use fresh batteries", "on top of that, {o} is cheap", "run the motor at top speed")
-fam("none", "high-other2", "give me a high five", "cook it on high heat", "a high pitched sound means {o} is working", "the stack is getting high")
-fam("none", "look-other2", "I look forward to your comments", "look out for sharp edges on {o}", "look for the arrow on the box", "you'll want to look up the manual")
-fam("none", "watch-other", "watch out for the hot glue", "watch the video linked below", "keep watching for part two", "watch the timer while {o} bakes")
+    # ---------------- high angle
+    fam("high", "from-above", "look from above", "let's look at {o} from above", "see {o} from above", "from above it looks like this")
+    fam("high", "top-down", "a top-down view of {o}", "let's switch to a top down view", "top down on {o}", "view the whole thing top down")
+    fam("high", "birds-eye", "here is a bird's eye view", "bird's-eye view of {o}", "show it from a bird's eye perspective", "a bird's eye view helps here")
+    fam("high", "overhead", "let's get an overhead shot", "an overhead view of {o} helps", "view {o} from overhead", "overhead view please")
+    fam("high", "from-the-top", "look at it from the top", "from the top you can see how {o} lines up", "let's see {o} from the top", "seen from the top it's a square")
+    fam("high", "look-down", "look straight down at {o}", "look down on {o} from high up", "if we look down onto the table from up high", "looking straight down on the work")
+    fam("high", "high-angle", "switch to a high angle", "a high angle shot of {o}", "show {o} from a higher angle", "let's take this from a high angle")
+    fam("high", "map-view", "a plan view of the layout", "show the whole layout from overhead like a map", "like a map, see everything from above", "view the board like a floor plan")
+    fam("high", "camera-up", "raise the camera up high and look down", "go up high and point down at {o}", "get the camera above {o}", "put the camera high above the table")
+    fam("high", "directly-above", "from directly above you'll see the pattern", "directly above {o} you can see how it's aligned", "look at it directly from above", "right over the top, looking down")
+    fam("high", "vertical", "a vertical view onto the bench", "look vertically down at {o}", "shoot straight down on {o}", "straight down view of {o}")
+    fam("high", "up-top", "to see the arrangement, view it from up top", "from up top, {o} lines up", "an up top view of {o}", "let's see this from up top")
+    fam("high", "ceiling", "imagine looking from the ceiling", "as if seen from the ceiling", "from the ceiling the pieces form a square", "a view from the ceiling down")
+    fam("high", "top-view", "top view please", "give me the top view of {o}", "the top view shows the symmetry", "switch to the top view")
+    fam("high", "downward-perspective", "a downward perspective on {o}", "let's look downward on the whole bench", "a downward view shows the layout", "view it downward from high above")
+    fam("high", "over-the-shoulder-high", "look over the top of my hands from high up", "from high above my hands you see the pattern", "see my hands from high overhead", "up above my hands, looking down")
+    fam("high", "aerial", "an aerial view of {o}", "let's get an aerial shot of the bench", "aerial perspective please", "like a drone shot, from way up")
 
-fam("tight", "good-look", "get a good look at {o}", "take a proper look at {o}", "have a really good look at how {o} sits", "so you get a good look at {o}, let's go in")
-fam("tight", "carefully", "look carefully, {o} has a small groove", "look carefully at how I fold {o}", "if you look carefully, {o} is slightly bent", "carefully look at {o}")
-fam("high", "down-onto", "angle the camera down onto {o} from above", "tilt down onto the bench from high up", "point the camera down from the top", "aim down at {o} from overhead")
-fam("high", "whole-workspace", "see my whole workspace from above", "let's look at the work from above it", "an above view of everything on the bench", "look at all the parts from overhead at once")
-fam("none", "see-other", "see you next week", "let's see if it works", "we'll see how {o} turns out", "see the manual for the wiring diagram")
-fam("none", "lines-up", "make sure {o} lines up with the hole", "line up {o} with the edge", "the holes need to line up", "check that {o} is lined up straight")
-fam("none", "explain-later", "I'll explain this part in the next video", "we'll cover {o} in detail next time", "more on {o} later", "the theory behind {o} is in the description")
-fam("none", "read-label", "check the label on {o}", "read the numbers on the box", "the size is printed on the label", "look at the sticker to find the model number")
-fam("none", "move-things", "move the lamp closer to {o}", "pull the bench over here", "push the tray back", "bring the bowl nearer to the edge")
+    # ---------------- none (ordinary narration + hard negatives)
+    fam("none", "close-verb", "close the box", "now close the clamp", "close the case and screw it shut", "close the valve before you start", "close the cover over {o}")
+    fam("none", "top-noun", "put {o} on top", "the top of the board is smooth", "place the top layer carefully", "the lid sits on top of {o}", "the top layer is the last one")
+    fam("none", "looks-like", "it looks good", "looks like {o} is dry", "this looks a bit messy", "it looks like we are almost done", "that looks about right")
+    fam("none", "zoom-other", "the motor zooms when you flip the switch", "we can discuss it on zoom after class", "the car zooms down the ramp", "join our zoom meeting on friday")
+    fam("none", "above-location", "the shelf above the bench holds the screws", "hang it above the door", "keep the oven above two hundred degrees", "as I mentioned above, use fresh glue", "store {o} above the sink")
+    fam("none", "high-other", "set the heat to high", "high quality glue works best", "the voltage is too high for {o}", "raise the stool a bit higher", "the water level is too high")
+    fam("none", "closer-other", "move the pieces closer together", "bring the edges closer to each other", "we're closer to finishing now", "push {o} closer to the wall", "slide {o} closer to the middle")
+    fam("none", "details-other", "I'll explain the details later", "don't worry about the details now", "the details are in the manual", "we'll skip the details for {o}")
+    fam("none", "steps", "now attach {o}", "next we need {o}", "screw in {o}", "let it dry for ten minutes", "that's it for today", "first we prepare {o}", "then fix {o} in place", "repeat this for the other side")
+    fam("none", "careful", "be careful, the iron is hot", "mind your fingers", "careful with the sharp edge", "wear gloves for this step")
+    fam("none", "down-up", "put {o} down", "turn it upside down", "flip the board over", "pick {o} up from the table", "set {o} down on the mat")
+    fam("none", "greetings", "thanks for watching", "welcome to the workshop", "hi everyone, today we build a skateboard", "see you next time", "let me know if you have questions")
+    fam("none", "view-opinion", "from my perspective this is the easiest way", "in my view this glue is better", "from a beginner's point of view this is hard", "in my opinion {o} is the best part")
+    fam("none", "overhead-other", "the overhead costs are low", "hang the tools on the overhead rack", "the overhead light is a bit dim", "lift {o} overhead to stretch")
+    fam("none", "focus-lens", "adjust the focus wheel on the headset", "turn the dial until the lenses are in focus", "focus the projector before starting", "stay focused, this takes a while")
+    fam("none", "look-at-doc", "look at the recipe for the amounts", "look at the instructions in the box", "have a look at the manual later", "look up the part number online")
+    fam("none", "raise-lift", "lift {o} up", "raise the lid", "hold it up high so it drains", "lift the board off the bench")
+    fam("none", "tighten", "tighten the screw", "tighten the strap of the headset", "tighten {o} a quarter turn", "tighten the kingpin nut")
+    fam("none", "closely-other", "these two steps are closely related", "follow the instructions closely", "the pieces fit closely together", "stick closely to the recipe")
+    fam("none", "topping", "add the topping at the end", "the top coat needs a day to cure", "top up the water", "sprinkle cheese on top")
+    fam("none", "cover-shut", "shut the lid", "seal the jar tightly", "snap the cover shut on {o}", "put the lid back on")
+    fam("none", "near-far", "keep {o} near the edge", "place the brick near the corner", "the switch is near the battery", "far from the heat is better")
+    fam("none", "angle-other", "cut it at a forty five degree angle", "hold the knife at a shallow angle", "the angle of {o} should be ninety degrees", "bend {o} at a right angle")
+    fam("none", "see-result", "you can see it works now", "as you can see the light turns on", "see, it spins freely", "now the headset fits nicely")
+    fam("none", "small-other", "use a small brush for {o}", "a small amount of glue is enough", "cut the dough into small pieces", "the small screws go in the bag")
 
-fam("tight", "attention-how", "pay more attention to how I hold {o}", "pay more attention to the way I cut {o}", "give some extra attention to how my fingers move", "pay extra attention to how I press {o}", "more attention on how I shape {o}, please")
-fam("none", "skip-ahead", "we'll zoom through the sanding quickly", "let's speed through the boring bit", "fast forward past the drying", "skip ahead to the painting", "let's rush through this step")
+    fam("tight", "microscope", "let's look at {o} like under a microscope", "put {o} under the magnifying glass", "as if through a magnifier, see {o}", "a magnified view of {o}")
+    fam("tight", "really-see", "I really want you to see how {o} fits", "so you can really see {o}, let's go in", "you need to really see what happens to {o} here", "I want you to see every little bit of {o}")
+    fam("tight", "push-in", "go in on {o}", "push in on my hands", "punch in on {o}", "move the camera in on {o}")
+    fam("high", "from-high-up", "from high up you see {o} in context", "let's view it from high up", "a high up view of the table", "let's go high up and look at {o}")
+    fam("high", "hover-over", "hover right over {o} and look down", "position the camera over the table looking down", "over the bench, pointing down", "hang the view over {o}, facing down")
+    fam("high", "top-perspective", "a top perspective of {o}", "the top perspective shows the layout", "from a top perspective {o} is easier to see", "switch to a top perspective")
+    fam("none", "upper", "the upper layer goes first", "screw on the upper bracket", "use the upper shelf for {o}", "the upper part of {o} is thinner")
+    fam("none", "closing", "some closing remarks before we finish", "the closing step is sanding {o}", "we are closing in on the end of the build", "close the window if it gets cold")
+    fam("none", "top-other", "this glue has top quality", "top tip: use fresh batteries", "on top of that, {o} is cheap", "run the motor at top speed")
+    fam("none", "high-other2", "give me a high five", "cook it on high heat", "a high pitched sound means {o} is working", "the stack is getting high")
+    fam("none", "look-other2", "I look forward to your comments", "look out for sharp edges on {o}", "look for the arrow on the box", "you'll want to look up the manual")
+    fam("none", "watch-other", "watch out for the hot glue", "watch the video linked below", "keep watching for part two", "watch the timer while {o} bakes")
 
-fam("tight", "see-how-small", "see how small {o} is", "notice how tiny {o} is, let's get closer", "look how thin {o} is up close", "you can see how fine {o} is when we get close")
-fam("tight", "zoom-variants", "zoom closer on {o}", "a bit more zoom on {o}", "zoom way in", "more zoom please")
-fam("tight", "camera-closer", "camera, come closer", "bring the camera closer to {o}", "could the camera move nearer to my hands", "move the camera in near {o}")
-fam("tight", "cant-see", "I'm not sure you can see {o} from there", "it's probably too small to see on the video, let's go in", "viewers won't see {o} unless we get closer", "from back there you'll miss {o}")
-fam("tight", "study", "study {o} carefully", "study how my fingers grip {o}", "study the shape of {o} closely", "carefully study this step")
-fam("tight", "close-eye", "keep a close eye on {o}", "keep your eyes on my fingertips", "eyes on {o}, watch closely", "keep a close eye on how I turn {o}")
-fam("high", "as-seen-from-above", "show the bench as seen from above", "this is what it looks like from above", "how {o} looks from up above", "here's how it looks seen from above")
-fam("high", "overhead-variants", "overhead please", "go overhead", "take it overhead", "let's get overhead on {o}")
-fam("high", "top-down-variants", "top down would be better here", "can we go top-down", "a top down angle on {o}", "let's do this one top down")
-fam("high", "look-down-variants", "look down at it from the top", "let's look down on it", "peek down on {o} from above", "let's look down over the whole thing")
-fam("high", "layout-overview", "to show the layout, go up high", "we need to see the arrangement from high up", "to see the pattern, view it from overhead", "for the layout, a view from above works best")
-fam("high", "high-camera", "camera up high please", "move the camera high and look down", "raise the camera above my head and point it down", "lift the camera up over the bench")
-fam("none", "steps-lego", "snap the two bricks together", "slot the axle through the wheel", "press the plate down firmly", "add the red piece on the left side")
-fam("none", "steps-clay", "wait until the clay is leather hard", "wet your hands before centering", "trim the foot with the loop tool", "smooth the rim with a sponge")
-fam("none", "steps-elec", "connect the red wire to the plus terminal", "heat the pad before adding solder", "clip the extra leg off", "check the polarity of {o}")
-fam("none", "steps-cook", "preheat the oven", "chop the onion finely", "season with salt and pepper", "let the dough rise for an hour")
-fam("none", "steps-hmd", "put on the headset and adjust the strap", "pair the controllers", "set the play area boundary", "clean the lenses with a soft cloth")
-fam("none", "steps-skate", "put the bearings into the wheels", "screw the truck onto the deck", "cut the grip tape along the edge", "tighten the axle nut")
-fam("none", "close-other2", "it's close to done", "that's close enough", "close the app on the headset", "stay close to the line when cutting")
-fam("none", "eye-other", "keep an eye on the time", "keep an eye on the oven", "by eye it looks level", "the eye of the needle is small")
-fam("none", "from-above-other", "the light comes from above", "dust falls from above so cover it", "the rule from above still applies", "the order comes from above")
-fam("none", "down-other", "write down the measurements", "calm down, it's easy", "press down firmly on {o}", "slow down when you reach the corner")
-fam("none", "camera-other", "the headset has four tracking cameras", "scan the code with your phone camera", "the camera app needs permission", "keep the tracking camera clean")
+    fam("tight", "good-look", "get a good look at {o}", "take a proper look at {o}", "have a really good look at how {o} sits", "so you get a good look at {o}, let's go in")
+    fam("tight", "carefully", "look carefully, {o} has a small groove", "look carefully at how I fold {o}", "if you look carefully, {o} is slightly bent", "carefully look at {o}")
+    fam("high", "down-onto", "angle the camera down onto {o} from above", "tilt down onto the bench from high up", "point the camera down from the top", "aim down at {o} from overhead")
+    fam("high", "whole-workspace", "see my whole workspace from above", "let's look at the work from above it", "an above view of everything on the bench", "look at all the parts from overhead at once")
+    fam("none", "see-other", "see you next week", "let's see if it works", "we'll see how {o} turns out", "see the manual for the wiring diagram")
+    fam("none", "lines-up", "make sure {o} lines up with the hole", "line up {o} with the edge", "the holes need to line up", "check that {o} is lined up straight")
+    fam("none", "explain-later", "I'll explain this part in the next video", "we'll cover {o} in detail next time", "more on {o} later", "the theory behind {o} is in the description")
+    fam("none", "read-label", "check the label on {o}", "read the numbers on the box", "the size is printed on the label", "look at the sticker to find the model number")
+    fam("none", "move-things", "move the lamp closer to {o}", "pull the bench over here", "push the tray back", "bring the bowl nearer to the edge")
 
-rows = []
-for label, fams in F.items():
-    for name, templates in fams:
-        for t in templates:
-            if "{o}" in t:
-                objs = rng.sample(ALL, 3)
-            else:
-                objs = [None, None] if label != "none" else [None]
-            for o in objs:
-                s = t.format(o=o) if o else t
-                s = rng.choice(PRE) + s + rng.choice(SUF)
-                s = s[0].upper() + s[1:]
-                rows.append((label, name, s))
-seen = set(); out = []
-for r in rows:
-    if r[2].lower() not in seen:
-        seen.add(r[2].lower()); out.append(r)
-import sys
-with open(sys.argv[1], "w") as fh:
-    fh.write("label\tfamily\tsentence\n")
-    for r in out:
-        fh.write("\t".join(r) + "\n")
-from collections import Counter
-print(Counter(r[0] for r in out), len(out))
+    fam("tight", "attention-how", "pay more attention to how I hold {o}", "pay more attention to the way I cut {o}", "give some extra attention to how my fingers move", "pay extra attention to how I press {o}", "more attention on how I shape {o}, please")
+    fam("none", "skip-ahead", "we'll zoom through the sanding quickly", "let's speed through the boring bit", "fast forward past the drying", "skip ahead to the painting", "let's rush through this step")
+
+    fam("tight", "see-how-small", "see how small {o} is", "notice how tiny {o} is, let's get closer", "look how thin {o} is up close", "you can see how fine {o} is when we get close")
+    fam("tight", "zoom-variants", "zoom closer on {o}", "a bit more zoom on {o}", "zoom way in", "more zoom please")
+    fam("tight", "camera-closer", "camera, come closer", "bring the camera closer to {o}", "could the camera move nearer to my hands", "move the camera in near {o}")
+    fam("tight", "cant-see", "I'm not sure you can see {o} from there", "it's probably too small to see on the video, let's go in", "viewers won't see {o} unless we get closer", "from back there you'll miss {o}")
+    fam("tight", "study", "study {o} carefully", "study how my fingers grip {o}", "study the shape of {o} closely", "carefully study this step")
+    fam("tight", "close-eye", "keep a close eye on {o}", "keep your eyes on my fingertips", "eyes on {o}, watch closely", "keep a close eye on how I turn {o}")
+    fam("high", "as-seen-from-above", "show the bench as seen from above", "this is what it looks like from above", "how {o} looks from up above", "here's how it looks seen from above")
+    fam("high", "overhead-variants", "overhead please", "go overhead", "take it overhead", "let's get overhead on {o}")
+    fam("high", "top-down-variants", "top down would be better here", "can we go top-down", "a top down angle on {o}", "let's do this one top down")
+    fam("high", "look-down-variants", "look down at it from the top", "let's look down on it", "peek down on {o} from above", "let's look down over the whole thing")
+    fam("high", "layout-overview", "to show the layout, go up high", "we need to see the arrangement from high up", "to see the pattern, view it from overhead", "for the layout, a view from above works best")
+    fam("high", "high-camera", "camera up high please", "move the camera high and look down", "raise the camera above my head and point it down", "lift the camera up over the bench")
+    fam("none", "steps-lego", "snap the two bricks together", "slot the axle through the wheel", "press the plate down firmly", "add the red piece on the left side")
+    fam("none", "steps-clay", "wait until the clay is leather hard", "wet your hands before centering", "trim the foot with the loop tool", "smooth the rim with a sponge")
+    fam("none", "steps-elec", "connect the red wire to the plus terminal", "heat the pad before adding solder", "clip the extra leg off", "check the polarity of {o}")
+    fam("none", "steps-cook", "preheat the oven", "chop the onion finely", "season with salt and pepper", "let the dough rise for an hour")
+    fam("none", "steps-hmd", "put on the headset and adjust the strap", "pair the controllers", "set the play area boundary", "clean the lenses with a soft cloth")
+    fam("none", "steps-skate", "put the bearings into the wheels", "screw the truck onto the deck", "cut the grip tape along the edge", "tighten the axle nut")
+    fam("none", "close-other2", "it's close to done", "that's close enough", "close the app on the headset", "stay close to the line when cutting")
+    fam("none", "eye-other", "keep an eye on the time", "keep an eye on the oven", "by eye it looks level", "the eye of the needle is small")
+    fam("none", "from-above-other", "the light comes from above", "dust falls from above so cover it", "the rule from above still applies", "the order comes from above")
+    fam("none", "down-other", "write down the measurements", "calm down, it's easy", "press down firmly on {o}", "slow down when you reach the corner")
+    fam("none", "camera-other", "the headset has four tracking cameras", "scan the code with your phone camera", "the camera app needs permission", "keep the tracking camera clean")
+
+    rows = []
+    for label, fams in F.items():
+        for name, templates in fams:
+            for t in templates:
+                if "{o}" in t:
+                    objs = rng.sample(ALL, 3)
+                else:
+                    objs = [None, None] if label != "none" else [None]
+                for o in objs:
+                    s = t.format(o=o) if o else t
+                    s = rng.choice(PRE) + s + rng.choice(SUF)
+                    s = s[0].upper() + s[1:]
+                    rows.append((label, name, s))
+    seen = set(); out = []
+    for r in rows:
+        if r[2].lower() not in seen:
+            seen.add(r[2].lower()); out.append(r)
+    with open(out_path, "w") as fh:
+        fh.write("label\tfamily\tsentence\n")
+        for r in out:
+            fh.write("\t".join(r) + "\n")
+    from collections import Counter
+    print(Counter(r[0] for r in out), len(out))
+
+
+if __name__ == "__main__":
+    import sys
+
+    main(sys.argv[1])

@@ -1,0 +1,1 @@
+"""Shipped cue-model files (weights, data); a package only so the wheel includes them."""
