@@ -41,7 +41,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true", help="short run: fewer, shorter scenarios")
     parser.add_argument("--horizon", type=int, default=10, help="planner horizon steps N (default 10)")
     parser.add_argument("--dt", type=float, default=0.1, help="planner step (s, default 0.1)")
-    parser.add_argument("--solver", default="ipopt", choices=["ipopt", "sqpmethod"], help="our NLP solver")
+    parser.add_argument("--solver", default=None, choices=["ipopt", "rti", "sqpmethod"],
+                        help="our NLP solver (default: PlannerConfig's)")
+    parser.add_argument("--qpsol", default=None, help="QP solver of the rti solver (daqp, qpoases, osqp, hpipm)")
+    parser.add_argument("--rti-iter", type=int, default=None, help="GN SQP iterations per tick (rti)")
     parser.add_argument("--max-iter", type=int, default=None, help="cap on solver iterations per tick")
     parser.add_argument("--no-jit", action="store_true", help="interpreted CasADi functions (no C compile)")
     parser.add_argument("--scenario", action="append", help="run only these scenarios (repeatable)")
@@ -266,7 +269,13 @@ def run(args: argparse.Namespace) -> int:
     from .mpc import CameraPlanner, PlannerConfig
 
     kin = default_kinematics()
-    cfg = PlannerConfig(horizon=args.horizon, dt=args.dt, solver=args.solver, jit=not args.no_jit)
+    cfg = PlannerConfig(horizon=args.horizon, dt=args.dt, jit=not args.no_jit)
+    if args.solver:
+        cfg.solver = args.solver
+    if args.qpsol:
+        cfg.qpsol = args.qpsol
+    if args.rti_iter:
+        cfg.rti_iter = args.rti_iter
     if args.max_iter:
         cfg.max_iter = args.max_iter
     t0 = time.perf_counter()

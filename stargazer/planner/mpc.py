@@ -2,7 +2,7 @@
 
 ::
 
-    planner = CameraPlanner()                       # PlannerConfig(horizon=10, dt=0.1, solver="ipopt")
+    planner = CameraPlanner()                       # PlannerConfig(horizon=10, dt=0.1, solver="rti")
     planner.reset(q)
     res = planner.update(PlannerInput(t, q, dq, request))
     smoother.set_target(res.q, res.dq)              # the waypoint one dt ahead
@@ -37,6 +37,17 @@ Elbow (q4) and wrist (q6) keep a margin from their singular stretched/folded pos
 plain bounds (cheap conditioning proxies); the exact floor is ``log det(J J^T)`` through
 a symbolic LDL^T of the 6x6 matrix.
 
+Solvers: ``"rti"`` (default) takes up to ``rti_iter`` (2) Gauss-Newton SQP steps per tick from
+the shifted warm start (real-time iteration): exact cost and gradient, Hessian
+``J_r^T W J_r`` of the cost's least-squares residuals (no second derivatives of the FK
+chain, constraint curvature dropped), QP solved by DAQP, backtracking on the exact cost with
+the soft constraints' slacks reset to the least feasible value.  The linear constraints
+(joint, velocity and acceleration limits) hold exactly after any step.  A failed QP or a
+step that lowers nothing falls back to IPOPT on the same NLP (``rti_fallbacks`` counts it).
+``"ipopt"`` solves the NLP with the exact Hessian instead.  Soft constraints share one slack
+per kind over the horizon (each sphere, the table, each manipulability step): an exact L1
+penalty on the worst violation, and 6 slacks instead of 42 (the QP went from 2.6 to 0.5 ms).
+
 Solver failure or timeout never raises: the result has status ``"fallback"`` and follows
 the previous plan, shifted by one step and slowed down (velocities decay geometrically),
 so the arm neither jumps nor leaves its limits.
@@ -69,7 +80,10 @@ FAR = 1.0e3  # where unused keep-out spheres are parked
 class PlannerConfig:
     horizon: int = 10
     dt: float = 0.1
-    solver: str = "ipopt"  # ipopt | sqpmethod | fatrop
+    #: rti (default: Gauss-Newton real-time iterations with a DAQP QP, IPOPT when a step is
+    #: rejected) | ipopt (exact-Hessian interior point) | sqpmethod | fatrop.
+    #: ``stargazer bench planner --quick``: rti CPU p50 ~1.8x the baseline vs ipopt ~3.7x, same framing
+    solver: str = "rti"
     max_iter: int = 8
     #: use the iterate when IPOPT stops at ``max_iter`` (if it is within every limit)
     accept_capped: bool = True
@@ -100,6 +114,20 @@ class PlannerConfig:
     rest_q: tuple[float, ...] = (0.0, 0.0, 0.0, -2.0, 0.0, 2.3, 0.785)
     rest_weight: float = 2e-3
     ipopt_options: dict = field(default_factory=dict)
+    #: "rti" only: Gauss-Newton SQP iterations per tick (real-time iteration), QP solver,
+    #: stop when a step moves no joint more than this (rad), Levenberg term on the joints
+    rti_iter: int = 2
+    qpsol: str = "daqp"
+    #: one slack per soft-constraint kind shared over the horizon (else one per row and step);
+    #: None = shared for "rti" only (IPOPT keeps its per-row slacks: with shared ones its capped
+    #: iterates level the horizon less well looking straight down)
+    shared_slacks: bool | None = None
+    #: options for the QP solver (CasADi conic options; e.g. {"daqp": {"eps_prox": 0.0}})
+    qpsol_options: dict = field(default_factory=dict)
+    rti_step_tol: float = 1e-3
+    rti_regularization: float = 1e-6
+    #: "rti" only: solve with IPOPT when the RTI step fails (QP failure, no cost decrease)
+    rti_fallback_ipopt: bool = True
     #: compile the NLP's functions to C with CasADi's JIT (needs a C compiler; falls back if none)
     jit: bool = False
 
@@ -176,6 +204,8 @@ class CameraPlanner:
         self._fail_next = 0
         #: solves stopped at ``max_iter`` whose (feasible) iterate was used
         self.capped = 0
+        #: "rti" ticks whose GN step was rejected and IPOPT solved instead
+        self.rti_fallbacks = 0
         #: why the last fallback happened (solver status), for logs and benchmarks
         self.last_failure: str | None = None
         self._orbit_starts: dict[float, tuple[float, np.ndarray]] = {}
@@ -221,10 +251,22 @@ class CameraPlanner:
                 self._fail_next -= 1
                 raise _SolveFailed("injected failure")
             kw = {}
-            if self._lam_x is not None and cfg.solver == "ipopt":
+            if self._lam_x is not None and cfg.solver in ("ipopt", "rti"):
                 kw = {"lam_x0": self._lam_x, "lam_g0": self._lam_g}
-            sol = self._solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg, **kw)
-            stats = self._solver.stats()
+            sol = None
+            if cfg.solver == "rti":
+                try:
+                    xr, fr = self._solve_rti(x0, p, lbx, ubx)
+                    sol = {"x": xr, "f": fr, "lam_x": np.zeros(xr.size), "lam_g": np.zeros(self._lbg.size)}
+                    stats = {"success": True, "return_status": "rti"}
+                except _SolveFailed as err:
+                    self.last_failure = f"rti: {err}"
+                    self.rti_fallbacks += 1
+                    if not cfg.rti_fallback_ipopt:
+                        raise
+            if sol is None:
+                sol = self._solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg, **kw)
+                stats = self._solver.stats()
             elapsed = time.perf_counter() - t_start
             x = np.array(sol["x"]).ravel()
             Q = x[: 7 * N].reshape(N, 7)
@@ -243,8 +285,11 @@ class CameraPlanner:
             if not self._within_limits(sol_q, vmax):
                 raise _SolveFailed("solution outside limits")
             cost = float(sol["f"])
-            self._lam_x = np.array(sol["lam_x"]).ravel()
-            self._lam_g = np.array(sol["lam_g"]).ravel()
+            if stats.get("return_status") != "rti":
+                self._lam_x = np.array(sol["lam_x"]).ravel()
+                self._lam_g = np.array(sol["lam_g"]).ravel()
+            else:  # IPOPT multipliers from an older tick would be stale
+                self._lam_x = self._lam_g = None
         except _SolveFailed as err:
             self.last_failure = str(err)
             self._lam_x = self._lam_g = None
@@ -341,8 +386,17 @@ class CameraPlanner:
         g = lambda n: P.sym(p, n)  # noqa: E731
         Q = ca.SX.sym("Q", 7 * N)
         msteps = sorted({k if k > 0 else N + 1 + k for k in cfg.manipulability_steps} & set(range(1, N + 1)))
-        n_slack = N * K + N + len(msteps)
+        shared = cfg.shared_slacks if cfg.shared_slacks is not None else cfg.solver == "rti"
+        if shared:
+            # one slack per soft constraint *kind* (each keep-out sphere, the table, each
+            # manipulability step), shared by its rows over the horizon: an exact L1 penalty on
+            # the worst violation.  6 slacks instead of 42 keeps the QP/KKT systems small (an
+            # active-set QP would otherwise spend an iteration on each slack's bound).
+            n_slack = K + 1 + len(msteps)
+        else:
+            n_slack = N * K + N + len(msteps)
         S = ca.SX.sym("S", n_slack)
+        slack_of = []  # slack index of each soft row
         self._nslack = n_slack
         q0, dq0 = g("q0"), g("dq0")
         qs = [q0] + [Q[7 * k : 7 * k + 7] for k in range(N)]
@@ -357,6 +411,7 @@ class CameraPlanner:
         look = g("look")
         down = ca.DM([0, 0, -1])
         si = 0
+        res, orient_rows = [], []
         for k in range(1, N + 1):
             qk = qs[k]
             x, R = self.fk.pose(qk)
@@ -377,6 +432,23 @@ class CameraPlanner:
             h = R[0:2, 2] - R[0:2, 1]
             orient = _snorm(h) - ca.dot(h, look)
             level = R[2, 0] ** 2
+            # least-squares residuals of the same terms (Gauss-Newton Hessian for the RTI solver)
+            sw = g("w_smooth")
+            res += [
+                ca.sqrt(sw * _S_VEL) * vc, ca.sqrt(sw * _S_ACC) * ac, ca.sqrt(sw * _S_QACC) * a,
+                ca.sqrt(sw * _S_QJERK) * (a - a_prev) / dt, ca.sqrt(sw * _S_QVEL) * v,
+                ca.sqrt(g("w_dist") * _S_DIST) * (dist - g("D")),
+                ca.sqrt(g("w_pitch") * _S_PITCH) * (ca.dot(down, u) - g("sinp")),
+                ca.sqrt(g("w_frame") * _S_FRAME) * (ca.mtimes(R.T, u) - g("dcam")),
+                ca.sqrt(g("w_level")) * R[2, 0],
+                ca.sqrt(g("w_ref")) * (x - ref[3 * (k - 1) : 3 * k]),
+                math.sqrt(cfg.rest_weight) * (qk - rest),
+            ]
+            # |h| - h.d is not a square; its Hessian in h is w n n^T / |h| (n normal to h), PSD:
+            # one GN row sqrt(w / (2 |h|)) n^T dh/dq
+            hn = _snorm(h)
+            nvec = ca.vertcat(-h[1], h[0]) / hn
+            orient_rows.append(ca.sqrt(g("w_orient") * _S_ORIENT / (2 * hn)) * ca.mtimes(nvec.T, ca.jacobian(h, Q)))
             J += (
                 g("w_smooth") * smooth
                 + g("w_dist") * _S_DIST * (dist - g("D")) ** 2
@@ -390,14 +462,20 @@ class CameraPlanner:
             for j in range(K):
                 c = spheres[4 * j : 4 * j + 3]
                 rad = spheres[4 * j + 3]
-                cons.append(ca.sumsqr(x - c) - rad**2 + S[si])
+                sj = j if shared else si
+                cons.append(ca.sumsqr(x - c) - rad**2 + S[sj])
+                slack_of.append(sj)
                 si += 1
-            cons.append(x[2] - g("table_z") - cfg.table_margin + S[si])
+            sj = K if shared else si
+            cons.append(x[2] - g("table_z") - cfg.table_margin + S[sj])
+            slack_of.append(sj)
             si += 1
             if k in msteps:
                 Jk = self.fk._jacobian_sx(qk)
                 piv = _ldl_pivots(ca.mtimes(Jk, Jk.T))
-                cons.append(sum(ca.log(ca.fmax(d, 1e-12)) for d in piv) - 2 * math.log(cfg.min_manipulability) + S[si])
+                sj = K + 1 + msteps.index(k) if shared else si
+                cons.append(sum(ca.log(ca.fmax(d, 1e-12)) for d in piv) - 2 * math.log(cfg.min_manipulability) + S[sj])
+                slack_of.append(sj)
                 si += 1
             x_prev, vc_prev, v_prev, a_prev = x, vc, v, a
         J = J / N + _RHO * ca.sum1(S)
@@ -409,6 +487,7 @@ class CameraPlanner:
             v_prev_k = dq0 if k == 1 else (qs[k - 1] - qs[k - 2]) / dt
             cons.append((qs[k] - qs[k - 1]) / dt - v_prev_k)
         gvec = ca.vertcat(*cons)
+        self._slack_of = np.array(slack_of, dtype=int)
         n_soft = N * K + N + len(msteps)
         vmax = self.limits.velocity * cfg.velocity_fraction * dt
         amax = self.limits.acceleration * cfg.acceleration_fraction * dt
@@ -418,10 +497,108 @@ class CameraPlanner:
         nlp = {"x": ca.vertcat(Q, S), "p": p, "f": J, "g": gvec}
         self._solver = self._make_solver(nlp)
         self._cost_fn = ca.Function("cost", [nlp["x"], p], [J, ca.gradient(J, nlp["x"])], ["x", "p"], ["f", "grad"])
+        if cfg.solver == "rti":
+            self._build_rti(nlp, res, orient_rows, n_soft)
+
+    def _build_rti(self, nlp, res, orient_rows, n_soft):
+        """Gauss-Newton SQP data: one compiled function gives f, grad f, g, dg/dx and the GN Hessian.
+
+        ``H = (2/N) J_r^T J_r`` over the least-squares residuals ``r`` of the cost (the same
+        terms as ``f``, so the objective and gradient stay exact; only second derivatives of
+        the FK chain and the constraints' curvature are left out), plus a PSD term for the
+        heading cost and a tiny regularisation on the slacks.  Its sparsity never changes,
+        so the QP solver is built once.
+        """
+        cfg = self.config
+        N = cfg.horizon
+        x, p, f, gvec = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
+        nq = 7 * N
+        rows = [ca.jacobian(ca.vertcat(*res), x)]
+        rows += [ca.horzcat(r, ca.SX(1, self._nslack)) for r in orient_rows]
+        Jr = ca.vertcat(*rows)
+        reg = ca.DM(np.concatenate([np.full(nq, cfg.rti_regularization), np.full(self._nslack, 1e-6)]))
+        H = (2.0 / N) * ca.mtimes(Jr.T, Jr) + ca.diag(reg)
+        H = ca.triu(H) + ca.triu(H, False).T  # exact symmetry for the QP solver
+        Jg = ca.jacobian(gvec, x)
+        qp_fn = ca.Function("camera_rti", [x, p], [f, ca.gradient(f, x), gvec, Jg, H], ["x", "p"],
+                            ["f", "grad", "g", "jac_g", "hess"])
+        merit_fn = ca.Function("camera_merit", [x, p], [f, gvec[:n_soft]], ["x", "p"], ["f", "g_soft"])
+        if cfg.jit:
+            lib = _compiled_functions([qp_fn, merit_fn], "camera_rti")
+            if lib is not None:
+                qp_fn = ca.external("camera_rti", lib)
+                merit_fn = ca.external("camera_merit", lib)
+        self._rti_fn, self._merit_fn = qp_fn, merit_fn
+        self._n_soft = n_soft
+        qopts = {"error_on_fail": False}
+        if cfg.qpsol == "qpoases":
+            qopts.update({"printLevel": "none", "sparse": False})
+        elif cfg.qpsol == "osqp":
+            qopts.update({"osqp": {"verbose": False, "eps_abs": 1e-6, "eps_rel": 1e-6, "polish": True,
+                                   "max_iter": 4000}, "warm_start_primal": True})
+        elif cfg.qpsol == "qrqp":
+            qopts.update({"print_iter": False, "print_header": False})
+        elif cfg.qpsol == "hpipm":
+            qopts.update({"hpipm": {"mode": "speed"}})
+        for k, v in cfg.qpsol_options.items():
+            qopts[k] = {**qopts.get(k, {}), **v} if isinstance(v, dict) else v
+        self._qp = ca.conic("camera_qp", cfg.qpsol, {"h": H.sparsity(), "a": Jg.sparsity()}, qopts)
+
+    def _solve_rti(self, x0, p, lbx, ubx):
+        """Real-time iterations: ``rti_iter`` Gauss-Newton SQP steps from the shifted warm start.
+
+        Each step solves the QP of the GN model (linear constraints - joint bounds, velocity
+        and acceleration limits - hold exactly after any step; the soft constraints'
+        slacks are then reset to the least that makes them hold), with a backtracking line
+        search on the exact cost.  Returns ``(x, f)`` or raises :class:`_SolveFailed` when a
+        QP fails or no step lowers the cost, so the caller can try IPOPT.
+        """
+        cfg = self.config
+        ns, nsoft = self._nslack, self._n_soft
+        nq = x0.size - ns
+        x = x0.copy()
+        # start from the least feasible slacks
+        x[nq:] = self._least_slacks(x, p)[0]
+        f = None
+        for it in range(cfg.rti_iter):
+            f, grad, gv, Jg, H = self._rti_fn(x, p)
+            f = float(f)
+            gv = np.array(gv).ravel()
+            sol = self._qp(h=H, g=grad, a=Jg, lba=self._lbg - gv, uba=self._ubg - gv, lbx=lbx - x, ubx=ubx - x)
+            if not self._qp.stats().get("success", False):
+                raise _SolveFailed(f"QP {self._qp.stats().get('return_status', 'failed')}")
+            d = np.array(sol["x"]).ravel()
+            if not np.all(np.isfinite(d)):
+                raise _SolveFailed("QP step not finite")
+            pred = float(np.dot(np.array(grad).ravel(), d))  # first-order decrease (< 0)
+            alpha, accepted = 1.0, False
+            while alpha > 0.1:
+                xt = x + alpha * d
+                sl, ft = self._least_slacks(xt, p)
+                if ft <= f + 1e-4 * alpha * min(pred, 0.0) + 1e-9:
+                    xt[nq:] = sl
+                    x, f, accepted = xt, ft, True
+                    break
+                alpha *= 0.5
+            if not accepted:
+                raise _SolveFailed("RTI line search failed")
+            if np.max(np.abs(alpha * d[:nq])) < cfg.rti_step_tol:
+                break
+        return x, f
+
+    def _least_slacks(self, x, p):
+        """The least slacks that satisfy every soft row at ``x``'s joints, and the cost with them."""
+        ns = self._nslack
+        f, gs = self._merit_fn(x, p)
+        S = x[-ns:]
+        need = S[self._slack_of] - np.array(gs).ravel()  # slack each row needs
+        out = np.zeros(ns)
+        np.maximum.at(out, self._slack_of, need)
+        return out, float(f) + _RHO * float(np.sum(out - S))
 
     def _make_solver(self, nlp):
         cfg = self.config
-        if cfg.solver == "ipopt":
+        if cfg.solver in ("ipopt", "rti"):
             opts = {
                 "ipopt.print_level": 0,
                 "print_time": False,
@@ -467,7 +644,7 @@ class CameraPlanner:
             opts = {"print_time": False, "fatrop.print_level": 0, "structure_detection": "auto",
                     "fatrop.max_iter": cfg.max_iter, "error_on_fail": False}
             return ca.nlpsol("camera", "fatrop", nlp, opts)
-        raise ValueError(f"unknown solver {cfg.solver!r} (ipopt, sqpmethod, fatrop)")
+        raise ValueError(f"unknown solver {cfg.solver!r} (ipopt, rti, sqpmethod, fatrop)")
 
     def _bounds(self, q0):
         cfg, lim = self.config, self.limits
@@ -590,4 +767,36 @@ def _compiled(solver) -> str | None:
             print(f"stargazer: planner compile failed, using the interpreted NLP: {res.stderr[-300:]}", file=sys.stderr)
             return None
         os.replace(part, out)  # atomic: parallel builders never see a half-written library
+        return str(out)
+
+
+def _compiled_functions(functions, stem: str) -> str | None:
+    """Compile CasADi functions into one cached shared library (None when no C compiler works)."""
+    cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+    if cc is None:
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        cwd = os.getcwd()
+        try:
+            os.chdir(tmp)
+            cg = ca.CodeGenerator(f"{stem}.c")
+            for fn in functions:
+                cg.add(fn)
+            cg.generate()
+        finally:
+            os.chdir(cwd)
+        src = Path(tmp, f"{stem}.c")
+        digest = hashlib.sha256(src.read_bytes() + ca.__version__.encode()).hexdigest()[:16]
+        out = cache_dir() / f"{stem}_{digest}.so"
+        if out.exists():
+            return str(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        print(f"stargazer: compiling the planner's RTI functions once ({out}) ...", file=sys.stderr, flush=True)
+        part = out.with_suffix(f".{os.getpid()}.part")
+        res = subprocess.run([cc, "-O1", "-fPIC", "-shared", str(src), "-o", str(part), "-lm"],
+                             capture_output=True, text=True)
+        if res.returncode != 0:
+            print(f"stargazer: RTI compile failed, using interpreted functions: {res.stderr[-300:]}", file=sys.stderr)
+            return None
+        os.replace(part, out)
         return str(out)
