@@ -45,14 +45,15 @@ class Embedder:
 
     ``Embedder.shared()`` loads it once per process (a few seconds).  ``features(texts)``
     returns what the intent head reads: the mean-pooled token states of the last layer
-    (the usual sentence embedding) and of layer 4, each L2-normalised, concatenated and
-    scaled to unit norm, (N, 768) float32.  Layer 4 keeps more of the wording ("from above",
-    "closer") that the last layer blurs; both come out of one forward pass.  ``embed(texts)``
+    (the usual sentence embedding) and of layers 4 and 2, each L2-normalised, concatenated and
+    scaled to unit norm, (N, 1152) float32.  The lower layers keep more of the wording ("from
+    above", "closer") that the last layer blurs; all come out of one forward pass.  (Layers
+    6+4+2 beat 6+4, 6+5+4+3, 6+3+1 and max pooling on the family-grouped folds.)  ``embed(texts)``
     is the standard (N, 384) sentence embedding.
     """
 
     #: hidden-state layers whose mean-pooled tokens form the features (0 = embeddings)
-    LAYERS: tuple[int, ...] = (6, 4)
+    LAYERS: tuple[int, ...] = (6, 4, 2)
     #: torch threads for a forward pass (restored afterwards).  One thread is ~10x faster than
     #: two for a single sentence on a loaded 2-core machine (no spin-waiting between threads).
     THREADS: int = 1
@@ -135,7 +136,7 @@ def _clean(text: str) -> str:
 class IntentClassifier:
     """Sentence embedding -> softmax(W e + b) over :data:`INTENTS`."""
 
-    W: np.ndarray                 # (3, 768)
+    W: np.ndarray                 # (3, 384 * len(Embedder.LAYERS))
     b: np.ndarray                 # (3,)
     classes: tuple[str, ...] = INTENTS
     min_confidence: float = 0.5

@@ -16,7 +16,8 @@ def main(out_path: str) -> None:
      "hmd": ["the strap", "the lens spacer", "the headset cable", "the face cushion", "the tracking camera", "the battery clip"],
      "cook": ["the dough", "the onion", "the knife edge", "the sauce", "the crust", "the pastry fold"],
      "elec": ["the solder joint", "the resistor", "this pin", "the LED", "the header", "the capacitor leg"],
-     "wood": ["the dovetail", "the grain", "the stitch", "the seam", "the glue line", "the chamfer"],
+     "wood": ["the dovetail", "the grain", "the glue line", "the chamfer", "the tenon", "the plane blade"],
+     "sew": ["the stitch", "the seam", "the hem", "the bobbin", "the needle eye", "the buttonhole"],
     }
     ALL = [o for v in OBJ.values() for o in v]
     PRE = ["", "", "", "okay ", "so ", "now ", "alright, ", "and ", "right, ", "here "]
@@ -142,6 +143,71 @@ def main(out_path: str) -> None:
     fam("none", "down-other", "write down the measurements", "calm down, it's easy", "press down firmly on {o}", "slow down when you reach the corner")
     fam("none", "camera-other", "the headset has four tracking cameras", "scan the code with your phone camera", "the camera app needs permission", "keep the tracking camera clean")
 
+    # ---------------- round 3: hedged / formal / casual registers, sewing, more hard negatives
+    fam("tight", "hedged-closer", "would it be possible to get nearer to {o}", "I wonder if we could see {o} a bit closer", "it might be worth going in closer on {o}", "maybe we could get a closer angle on {o}", "I think a closer view of {o} would really help")
+    fam("tight", "formal-detail", "it is essential that you observe {o} in detail", "kindly observe {o} at close range", "one should examine {o} at close range", "please note the detail of {o} from close by", "I would ask you to inspect {o} very closely")
+    fam("tight", "casual-in", "get in there on {o}", "right up on {o}, yeah", "let's get all up in {o}", "go in nice and tight on {o}", "get your nose right up to {o}")
+    fam("tight", "viewers-see", "so the people at home can actually see {o}, let's move in", "for everyone watching, here's {o} up close", "so viewers can make out {o}, come in closer", "the audience needs to see {o} properly, zoom in")
+    fam("tight", "macro", "a macro shot of {o}", "let's do a macro of {o}", "macro view on {o} please", "an extreme close-up of {o}")
+    fam("tight", "magnify-verbs", "enlarge the view of {o}", "blow up {o} on screen", "make the picture bigger around {o}", "increase the magnification on {o}")
+    fam("tight", "crop-tight", "frame tighter around my fingers", "crop in on {o}", "fill the screen with my hands", "keep the frame tight on {o}")
+    fam("tight", "watch-how", "watch how my thumb rolls {o}, look closely", "see precisely how I pinch {o}", "look at exactly what my fingers do to {o}", "watch the little motion of my wrist very closely")
+    fam("tight", "cant-tell", "you can't tell from here whether {o} is seated, let's go closer", "from this distance {o} looks fine, but up close it isn't", "at this distance you won't notice {o}, so come in", "it's impossible to see {o} from back there")
+    fam("tight", "see-better", "let's get a better look at {o}", "to see {o} better, come in", "for a better view of {o}, move in", "we need a better, closer look at {o}")
+    fam("high", "hedged-above", "would it be possible to see {o} from above", "I wonder if we could look down on {o} from overhead", "it might be clearer to see {o} from the top", "maybe a view from above would work better for {o}", "I think an overhead view of {o} would really help")
+    fam("high", "formal-plan", "it is best to observe the arrangement from directly above", "kindly view the whole bench from overhead", "one should see {o} from above to judge the alignment", "please note the layout, seen from above", "I would ask you to view {o} from a high angle")
+    fam("high", "casual-up", "get up top for this one", "go way up and look down at {o}", "pop up above the bench", "jump up high, look down on {o}", "get the camera up over the top of it")
+    fam("high", "viewers-layout", "so the people at home can see the layout, go overhead", "for everyone watching, here's the whole bench from above", "so viewers can see how the pieces are arranged, look down from the top", "the audience needs the overview, show it from above")
+    fam("high", "flat-lay", "a flat lay view of the parts", "lay it out flat and look straight down", "like a flat lay photo, from above", "a flat lay of {o} and the tools")
+    fam("high", "overview-above", "an overview from above of {o}", "give me the overview from up high", "the big picture from overhead please", "let's get an overview shot looking down")
+    fam("high", "above-the-table", "put the camera above the table looking down", "go above {o} and point straight down", "from above the bench, looking down at {o}", "above the work, facing down")
+    fam("high", "see-all-from-top", "to see all the pieces at once, look from the top", "you see the whole pattern when you look from above", "the spacing is clearest from directly overhead", "the symmetry only shows from the top")
+    fam("high", "drone-god", "a god's eye view of the table", "a satellite view of the bench", "as if from a drone, looking down at {o}", "like looking down from a balcony at {o}")
+    fam("high", "downward-verbs", "tilt the camera down from up high", "point the lens down at {o} from above", "look downwards onto {o} from high", "aim straight down at the bench from the top")
+    fam("none", "close-lid", "close the lid on {o}", "close the cover of the kit", "close the toolbox when you finish", "close up the bag of screws", "close the oven door gently")
+    fam("none", "top-piece", "the top piece is added at the very end", "the top brick finishes the tower", "put the top panel on last", "the top layer of {o} goes on after drying", "the top plate is the final part")
+    fam("none", "look-later", "look at the manual after the video", "check the instructions later on", "we'll look into that later", "look over the notes at home", "you can look at the pattern sheet afterwards")
+    fam("none", "zoom-past", "zoom past this part, it's boring", "we'll zoom through the waiting", "zoom ahead to the finished piece", "let's zoom on to the next step", "the video will zoom past the sanding")
+    fam("none", "above-all", "above all, be patient", "above all, keep your tools clean", "above all else, go slowly", "over and above that, {o} is cheap", "above all, have fun with it")
+    fam("none", "closer-other3", "the closer you sew to the edge the neater it looks", "cut closer to the line", "closer to the end it gets easier", "the colours are closer to what I wanted", "hold the needle closer to the tip")
+    fam("none", "top-other3", "the top of {o} should be flat", "start from the top and work down", "the top thread is too loose", "wipe the top surface clean", "at the top of the page are the steps")
+    fam("none", "look-other3", "look, it already works", "look who's joined the stream", "this look is very modern", "the finished look is up to you", "if it looks wrong, start again")
+    fam("none", "high-other3", "turn the blender up to high", "a high setting will burn {o}", "high heat for two minutes", "the kiln gets very high temperatures", "the high voltage side is on the left")
+    fam("none", "overhead-other3", "the overhead cabinet holds the glue", "turn off the overhead fan before soldering", "swing {o} overhead", "the overhead lamp makes a glare")
+    fam("none", "sewing-steps", "pin the two pieces of fabric together", "thread the needle and tie a knot", "backstitch at the start and the end", "press the seam open with the iron", "change the bobbin when it runs out")
+    fam("none", "wood-steps", "clamp the boards and let the glue dry", "sand with the grain, not across it", "mark the cut with a pencil", "drill a pilot hole first", "apply a thin coat of oil")
+    fam("none", "hedged-none", "I think we should let {o} rest for a bit", "it might be worth checking {o} again", "maybe we could try a different glue", "would it be possible to pass me the pliers", "I wonder if {o} is dry yet")
+    fam("none", "formal-none", "it is essential that you wear eye protection", "kindly ensure {o} is unplugged", "one should always measure twice", "please note that {o} is fragile", "I would ask you to read the safety sheet")
+    fam("none", "story", "my grandmother taught me this stitch", "I made my first board ten years ago", "this kit was a gift from a friend", "I tried this last week and it failed", "people often ask me about {o}")
+    fam("none", "detail-other3", "I won't go into detail about the chemistry", "the detail of the pattern is up to you", "we'll get into the details of {o} next week", "a detailed list is in the description")
+    fam("none", "see-other3", "you can see it fits now", "see, nothing to it", "let's see what happens if we heat it", "you'll see the results tomorrow", "see the link below for the parts")
+
+    fam("tight", "look-fact", "look carefully, {o} is slightly cracked", "look really closely, there's a tiny notch in {o}", "look closer, {o} isn't quite flush", "look very closely, {o} has a hairline gap", "watch closely, {o} moves a little")
+    fam("tight", "question-closer", "see that little mark on {o}? let's get closer", "notice how {o} sits? look closer", "do you see the gap in {o}? let's zoom in", "can you spot the flaw in {o}? let's look closely")
+    fam("high", "question-above", "see how everything is arranged? let's look from above", "notice the pattern? view it from the top", "do you see the layout? let's go overhead", "can you spot the symmetry? look down from above")
+    fam("none", "look-to-find", "look at the chart to find the right size", "look in the box for the spare screws", "look on the back for the serial number", "check the table in the manual for {o}", "look at the recipe card for the timing")
+    fam("none", "question-none", "see how easy that was?", "notice how quickly it dries?", "do you see why we sanded first?", "can you guess what comes next?", "did you spot the mistake I made earlier?")
+    # registers the speech recogniser produces: fillers, repeats, context before or after
+    FILL = ["um ", "uh ", "so um ", "okay so uh ", "right so ", "yeah so ", "and uh ", "alright um ", "you know ", "so basically "]
+    CTX_PRE = ["this is the tricky bit so ", "now that the glue is set ", "before we move on ", "okay this part matters so ",
+               "once that's done ", "while I do this ", "as I said earlier ", "this step is where people go wrong so "]
+    CTX_SUF = [" and then we'll carry on", " before we move on", " while I do this", " because it matters later",
+               " if that makes sense", " okay", " alright", " and then the next step"]
+
+    def register(s):
+        r = rng.random()
+        if r < 0.15:
+            return rng.choice(FILL) + s
+        if r < 0.25:
+            return rng.choice(CTX_PRE) + s
+        if r < 0.35:
+            return s + rng.choice(CTX_SUF)
+        if r < 0.42:
+            w = s.split()
+            i = rng.randrange(min(3, len(w)))
+            return " ".join(w[:i + 1] + w[i:])
+        return s
+
     rows = []
     for label, fams in F.items():
         for name, templates in fams:
@@ -153,7 +219,8 @@ def main(out_path: str) -> None:
                 for o in objs:
                     s = t.format(o=o) if o else t
                     s = rng.choice(PRE) + s + rng.choice(SUF)
-                    s = s[0].upper() + s[1:]
+                    s = register(s)
+                    s = s[0].upper() + s[1:] if rng.random() < 0.6 else s.lower()
                     rows.append((label, name, s))
     seen = set(); out = []
     for r in rows:
