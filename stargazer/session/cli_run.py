@@ -97,6 +97,9 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, tree_default: str 
                         help="also write video_overlay.mp4 with the camera-monitor overlay")
     parser.add_argument("--fps", type=_positive, default=15.0, help="video frame rate (default 15)")
     parser.add_argument("--size", type=_size, default=(640, 360), help="video size WxH (default 640x360)")
+    parser.add_argument("--camera", metavar="SRC",
+                        help="take the video from a real camera instead of the render: a device index (0), "
+                             "a stream URL (a phone's camera app) or a video file; a live camera implies --realtime")
     parser.add_argument("--monitor", nargs="?", type=int, const=0, default=None, metavar="PORT",
                         help="serve the camera monitor on 127.0.0.1 (free port unless PORT)")
     parser.add_argument("--planner", default="mpc", choices=["mpc", "baseline"],
@@ -136,6 +139,11 @@ def config_from_args(args, **overrides):
         allow_no_realtime=bool(getattr(args, "ignore_realtime_kernel", False)),
         dynamics_factor=float(getattr(args, "dynamics_factor", 0.1)),
     )
+    camera = getattr(args, "camera", None)
+    if camera is not None:
+        cfg.camera = camera
+        if not Path(camera).is_file() and not args.fast:
+            cfg.realtime = True  # a live camera delivers frames on the wall clock
     if cfg.backend == "franka":
         if not cfg.robot_host:
             from ..errors import UserError

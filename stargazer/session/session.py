@@ -89,6 +89,10 @@ class SessionConfig:
     #: render video in a second process (default: yes for the PyBullet backend)
     render_process: bool | None = None
     scenario_name: str | None = None
+    #: a real camera for the video instead of the backend's render: a device index, a stream URL
+    #: or a video file (OpenCV capture; zoom is a digital crop, eased over ``camera_zoom_time`` s)
+    camera: str | int | None = None
+    camera_zoom_time: float = 0.6
 
 
 @dataclass
@@ -481,7 +485,10 @@ class Session:
         if not (self.recorder or self.render_worker or self.monitor is not None):
             return  # the avatar only matters for pictures
         want_jpeg = self.monitor is not None and index % 2 == 0
-        if self.recorder is None and self.render_worker is None and not want_jpeg:
+        if self.recorder is None and self.render_worker is None and not want_jpeg and self.camera is None:
+            return
+        if self.camera is not None:
+            self._camera_frame(t, index, want_jpeg)
             return
         truth = None
         try:
@@ -523,6 +530,40 @@ class Session:
             img = None
         if img is None:
             img = np.zeros((self.cfg.size[1], self.cfg.size[0], 3), np.uint8)
+        self._write_picture(img, t, info, want_jpeg)
+
+    def _camera_frame(self, t: float, index: int, want_jpeg: bool) -> None:
+        """A video frame from the real camera: the shot's zoom drives the eased digital crop."""
+        cam = self.camera
+        target = float(getattr(self._request, "zoom", 1.0) or 1.0)
+        fr, source_t = None, None
+        try:
+            cam.set_zoom(target)
+            fr = cam.read()
+            if fr is not None:
+                pos = float(cam.cap.get(cam._cv2.CAP_PROP_POS_MSEC))
+                source_t = round(pos / 1000.0, 6) if math.isfinite(pos) and pos >= 0 else None
+        except Exception as err:
+            self._fault(t, "camera", err)
+            fr = None
+        if fr is None:  # the source ended or a grab failed: hold the last picture, the video goes on
+            self._camera_held += 1
+            if self._camera_held == 1 or self._camera_held % 100 == 0:
+                self._event(t, "camera", f"camera gave no frame ({self._camera_held} so far): holding the last one",
+                            count=self._camera_held)
+            img = self._camera_last
+            if img is None:
+                img = np.zeros((self.cfg.size[1], self.cfg.size[0], 3), np.uint8)
+            zoom = cam.zoom.value(t)
+        else:
+            img, zoom = fr.image, fr.zoom
+            self._camera_last = img
+        self._zoom = zoom
+        self._emit("/camera/frame", {"t": t, "index": index, "zoom": round(zoom, 4), "source_t": source_t,
+                                     "source_index": None if fr is None else fr.index})
+        self._write_picture(img, t, self._overlay_info(), want_jpeg)
+
+    def _write_picture(self, img, t: float, info: dict, want_jpeg: bool) -> None:
         if self.recorder is not None:
             self.recorder.write(img, t)
             if self.overlay_recorder is not None:
@@ -626,10 +667,27 @@ class Session:
 
         self.outputs = outputs
         self.recorder = self.overlay_recorder = self.render_worker = None
+        self.camera = None
+        self._camera_last = None
+        if cfg.camera is not None and (cfg.video or self.monitor is not None):
+            from ..robot.camera_capture import CameraCapture
+
+            # stamped on the session clock; raises OSError (one-line CLI error) if it cannot open
+            try:
+                self.camera = CameraCapture(cfg.camera, size=tuple(cfg.size), zoom_time=cfg.camera_zoom_time,
+                                            clock=lambda: self.t_now)
+            except Exception:
+                self.log.close()
+                raise
+            self._camera_held = 0
+            self._event(0.0, "camera", f"video from camera {cfg.camera!r} (not the {cfg.backend} render)",
+                        source=str(cfg.camera))
         if cfg.video:
             use_worker = cfg.render_process
             if use_worker is None:
                 use_worker = getattr(self.backend, "name", "") == "pybullet"
+            if self.camera is not None:
+                use_worker = False  # the pictures come from the camera
             if use_worker:
                 try:
                     from .render import RenderWorker
@@ -765,6 +823,11 @@ class Session:
                 self._fault(t_end, "render worker", err)
         elif self.recorder is not None:
             frames = self.recorder.frames
+        if self.camera is not None:
+            try:
+                self.camera.close()
+            except Exception as err:
+                self._fault(t_end, "camera", err)
         for closer in (self.recorder, self.overlay_recorder):
             if closer is not None:
                 try:
@@ -791,6 +854,8 @@ class Session:
             "limit_peaks": dict(getattr(self.limit_monitor, "peak_ratio", {})),
             "source_stats": _jsonable(getattr(self.source, "stats", {})),
         }
+        if self.camera is not None:
+            extra["camera"] = {"source": str(cfg.camera), "frames_held": self._camera_held}
         self.metrics = compute_metrics(self.records, duration=t_end, wall_s=wall, limits=self.limit_monitor.counts,
                                        settle_tolerance=cfg.settle_tolerance, extra=extra)
         self._emit("/session/event", {"t": t_end, "kind": "end", "message": f"session ended after {t_end:.2f} s"})
@@ -830,7 +895,7 @@ def make_backend(name: str, cfg: SessionConfig):
         from ..robot.pybullet_backend import PyBulletBackend
 
         # with the render worker (or no video) this instance never draws: no GL context needed
-        draws = cfg.video and cfg.render_process is False
+        draws = cfg.video and cfg.render_process is False and cfg.camera is None
         return PyBulletBackend(render_size=tuple(cfg.size), egl=draws)
     if name == "franka":
         try:
