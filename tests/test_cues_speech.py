@@ -41,6 +41,13 @@ HARD_NEGATIVES = [
     "tighten the strap",
     "lift it up high",
     "we can talk about it on zoom tomorrow",
+    # the brief's other senses, phrased unlike the training and blind sentences
+    "please close the lid tightly after use",
+    "the very top piece is the last one we attach",
+    "have a look at the instructions after the show",
+    "we zoom right past the dull sanding part",
+    "above all else please be patient with the glue",
+    "uh so the top brick goes on at the end",
 ]
 
 
@@ -77,20 +84,53 @@ def test_doubtful_sentences_fall_back_to_none(clf):
     assert clf2.labels_from_probabilities(P) == ["none", "high", "none"]
 
 
-def test_unseen_files_meet_targets(clf):
-    """The 'final' file was never used for any choice: both intents P and R >= 0.85 there
-    (the issue's 0.95 target is reported by `stargazer bench cues`, not asserted: see report)."""
-    rows = read_speech_tsv(DEFAULT_TEST_FILES["final"])
+@pytest.mark.parametrize("name", ["final", "blind"])
+def test_unseen_files_meet_targets(clf, name):
+    """'final' and 'blind' were never used for any choice (see train_speech): both intents reach
+    the issue's target, precision and recall >= 0.95, on each of them."""
+    rows = read_speech_tsv(DEFAULT_TEST_FILES[name])
     sc = per_class_scores([r.label for r in rows], clf.classify_batch([r.sentence for r in rows]))
     for c in ("tight", "high"):
-        assert sc[c]["precision"] >= 0.85 and sc[c]["recall"] >= 0.85, (c, sc[c])
+        assert sc[c]["precision"] >= 0.95 and sc[c]["recall"] >= 0.95, (name, c, sc[c])
+
+
+def test_shipped_head_report_matches_the_files(clf):
+    """The figures stored in the head (printed by the bench) are the ones the head gets now."""
+    for name in ("final", "blind"):
+        rows = read_speech_tsv(DEFAULT_TEST_FILES[name])
+        sc = per_class_scores([r.label for r in rows], clf.classify_batch([r.sentence for r in rows]))
+        for c in ("tight", "high"):
+            assert clf.info[name][c]["precision"] == pytest.approx(sc[c]["precision"], abs=1e-9), (name, c)
+            assert clf.info[name][c]["recall"] == pytest.approx(sc[c]["recall"], abs=1e-9), (name, c)
+    fcv = clf.info["family_cv"]
+    assert min(fcv[c][m] for c in ("tight", "high") for m in ("precision", "recall")) >= 0.89
+
+
+def test_bench_table_is_readable():
+    from stargazer.cues.mlbench import table
+
+    lines = table({"title": "speech", "rows": [
+        {"metric": "tight precision, x.tsv", "baseline": 0.9, "ours": 0.976, "note": "never used"},
+        {"metric": "latency [ms]", "baseline": 2400.0, "ours": 9.5, "note": ""},
+        {"metric": "missing", "baseline": None, "ours": 1, "note": ""}]})
+    assert lines[0] == "speech" and "baseline" in lines[1] and "ours" in lines[1]
+    assert "0.900" in lines[3] and "0.976" in lines[3] and "never used" in lines[3]
+    assert "2400" in lines[4] and "9.500" in lines[4]
+    assert " - " in lines[5]
+    skipped = table({"title": "asr", "available": False, "reason": "espeak-ng not installed", "rows": []})
+    assert "skipped: espeak-ng not installed" in skipped[-1]
 
 
 def test_training_sentences_are_not_in_the_test_files():
-    train = {r.sentence.lower().strip(" .?!") for r in read_speech_tsv(DEFAULT_TEST_FILES["dev"].with_name("speech_train.tsv"))}
+    from stargazer.cues.speech import _clean
+
+    def norm(s):
+        return _clean(s).lower()
+
+    train = {norm(r.sentence) for r in read_speech_tsv(DEFAULT_TEST_FILES["dev"].with_name("speech_train.tsv"))}
     for path in DEFAULT_TEST_FILES.values():
         for r in read_speech_tsv(path):
-            assert r.sentence.lower().strip(" .?!") not in train, (path.name, r.line)
+            assert norm(r.sentence) not in train, (path.name, r.line)
 
 
 def test_eval_speech_command(tmp_path, capsys):

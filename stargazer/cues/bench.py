@@ -155,9 +155,13 @@ def run(args: argparse.Namespace) -> int:
     try:
         from . import mlbench  # the CUES-ML helper's figures
 
+        print("  ordinary work done; classifier and speech figures ...", file=sys.stderr)
         result["classifier"] = mlbench.classifier_figures()
         result["speech"] = mlbench.speech_figures()
+        print("  ASR on espeak-ng speech (skipped without espeak-ng) ...", file=sys.stderr)
+        result["asr"] = mlbench.asr_figures()
     except ImportError:
+        mlbench = None
         result["classifier"] = result["speech"] = "stargazer.cues.mlbench not available"
     print("\nDetector latency (frames at 30 Hz from the physical start of the gesture; median)")
     print(f"  {'cue':16s} {'ours':>8s} {'prototype':>10s}")
@@ -172,7 +176,11 @@ def run(args: argparse.Namespace) -> int:
         extra = f"   prototype filter: {fa['prototype_point_per_min']:.2f}" if k == "point" else ""
         print(f"  {k:16s} {v:6.2f}{extra}")
     print(f"  (raw frames >= 0.85 per minute: {fa['raw_pointing_frames_per_min']:.1f})")
-    print(f"\nClassifier: {result['classifier']}\nSpeech: {result['speech']}")
+    if mlbench is None:
+        print(f"\nClassifier and speech: {result['classifier']}")
+    else:
+        for key in ("classifier", "speech", "asr"):
+            print("\n" + "\n".join(mlbench.table(result[key])))
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(result, fh, indent=2, default=float)

@@ -122,13 +122,24 @@ def speech_figures() -> dict:
 
     clf = IntentClassifier.load_default()
     clf.classify("warm up")
-    out: dict = {"title": "speech intent (MiniLM + logistic head)", "family_cv": clf.info.get("family_cv"), "files": {}}
+    out: dict = {"title": "speech intent (MiniLM layers 6+4+2 + logistic head; baseline = paper's prototype)", "family_cv": clf.info.get("family_cv"), "files": {}}
     rows = []
     fcv = clf.info.get("family_cv") or {}
-    for c in ("tight", "high"):
-        if c in fcv:
-            rows.append(_row(f"{c} P / R, family-grouped CV", PAPER["speech"][c]["precision"], fcv[c]["precision"],
-                             f"R {fcv[c]['recall']:.3f} vs paper {PAPER['speech'][c]['recall']:.3f}; unseen phrasings"))
+    notes = {"family-grouped CV": "whole phrasing families held out (pessimistic)",
+             "speech_dev.tsv": "seen while choosing features (optimistic)",
+             "speech_holdout.tsv": "seen while choosing data (optimistic)",
+             "speech_final.tsv": "never used for a choice", "speech_blind.tsv": "never used for a choice; ASR-like text"}
+
+    def pr_rows(source, sc, n=None):
+        for c in ("tight", "high"):
+            for m in ("precision", "recall"):
+                note = notes.get(source, "") if (c, m) == ("tight", "precision") else ""
+                if n and (c, m) == ("tight", "recall"):
+                    note = f"{n} sentences"
+                rows.append(_row(f"{c} {m}, {source}", PAPER["speech"][c][m], sc[c][m], note))
+
+    if all(c in fcv for c in ("tight", "high")):
+        pr_rows("family-grouped CV", fcv, clf.info.get("sentences"))
     all_sentences: list[str] = []
     for name, path in DEFAULT_TEST_FILES.items():
         rs = read_speech_tsv(path)
@@ -136,9 +147,7 @@ def speech_figures() -> dict:
         sc = per_class_scores([r.label for r in rs], pred)
         out["files"][name] = sc
         all_sentences += [r.sentence for r in rs]
-        for c in ("tight", "high"):
-            rows.append(_row(f"{c} P / R, {Path(path).name}", PAPER["speech"][c]["precision"], sc[c]["precision"],
-                             f"R {sc[c]['recall']:.3f} vs paper {PAPER['speech'][c]['recall']:.3f}"))
+        pr_rows(Path(path).name, sc, len(rs))
     med, p95, cpu = _latency(clf.classify, all_sentences)
     out["latency_ms"] = {"median": med, "p95": p95, "cpu_median": cpu, "sentences": len(all_sentences),
                          "machine": _load()}
@@ -218,7 +227,7 @@ def table(figs: dict) -> list[str]:
             return "-"
         return f"{v:.3f}" if isinstance(v, float) and abs(v) < 10 else (f"{v:.0f}" if isinstance(v, float) else str(v))
 
-    lines = [figs["title"], f"  {'metric':44s} {'baseline':>9s} {'ours':>9s}  note"]
+    lines = [figs["title"], f"  {'metric':44s} {'baseline':>9s} {'ours':>9s}  note", "  " + "-" * 76]
     for r in figs.get("rows", []):
         lines.append(f"  {r['metric']:44s} {fmt(r['baseline']):>9s} {fmt(r['ours']):>9s}  {r['note']}")
     if figs.get("available") is False:

@@ -222,10 +222,18 @@ def main(out_path: str) -> None:
                     s = register(s)
                     s = s[0].upper() + s[1:] if rng.random() < 0.6 else s.lower()
                     rows.append((label, name, s))
-    seen = set(); out = []
+    # never train on a sentence of the test files (compared without case and punctuation)
+    import os, re
+    norm = lambda t: " ".join(re.sub(r"[^\w'\- ]+", " ", t.lower()).split())
+    here = os.path.dirname(os.path.abspath(__file__))
+    seen = set()
+    for name in ("speech_dev.tsv", "speech_holdout.tsv", "speech_final.tsv", "speech_blind.tsv"):
+        with open(os.path.join(here, name)) as fh:
+            seen |= {norm(line.split("\t")[-1]) for line in fh.read().splitlines()[1:] if line.strip()}
+    out = []
     for r in rows:
-        if r[2].lower() not in seen:
-            seen.add(r[2].lower()); out.append(r)
+        if norm(r[2]) not in seen:
+            seen.add(norm(r[2])); out.append(r)
     with open(out_path, "w") as fh:
         fh.write("label\tfamily\tsentence\n")
         for r in out:
