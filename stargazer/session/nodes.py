@@ -493,11 +493,19 @@ class PublishingPlanner:
             src_sent = None  # no new frame since the previous plan: no sensors -> command latency
         else:
             self._last_src = src_sent
-        self.bus.publish("plan", {
+        msg = {
             "t": float(t), "seq": self.seq, "q": np.asarray(res.q, float).tolist(), "dq": np.asarray(res.dq, float).tolist(),
             "dt": float(res.dt), "status": res.status, "hold": bool(sm is not None and sm.stopped),
             "sent": _now(), "src_sent": src_sent,
-        })
+        }
+        # the whole horizon when the session's own (shadow) smoother follows it, so the robot does too
+        traj = getattr(res, "trajectory", None)
+        cfg = getattr(self.session, "cfg", None)
+        if traj is not None and len(traj) > 2 and getattr(cfg, "planner", "mpc") != "baseline":
+            traj = np.asarray(traj, float)
+            if np.all(np.isfinite(traj)):
+                msg["trajectory"] = traj.tolist()
+        self.bus.publish("plan", msg)
 
 
 class ShadowBackend:
@@ -687,6 +695,9 @@ class RobotNode:
         self.smoother = None
         bus.subscribe("plan", self._on_plan)
 
+    #: longest ``plan.trajectory`` accepted (rows)
+    MAX_PLAN_ROWS = 1001
+
     def _stopped_flag(self) -> bool:
         return bool(self.smoother is not None and self.smoother.stopped)
 
@@ -695,14 +706,22 @@ class RobotNode:
             q = np.asarray(msg["q"], float)
             dq = np.asarray(msg.get("dq", np.zeros(7)), float)
             seq = int(msg.get("seq", 0))
+            traj, traj_dt = msg.get("trajectory"), None
+            if traj is not None:  # optional: the planner's horizon, rows at t + k * dt (row 0 = its start)
+                traj, traj_dt = np.asarray(traj, float), float(msg["dt"])
         except (KeyError, TypeError, ValueError):
             self.stats["plans_malformed"] += 1
             return
         if q.shape != (7,) or dq.shape != (7,) or not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
             self.stats["plans_malformed"] += 1
             return
+        if traj is not None and (traj.ndim != 2 or traj.shape[1] != 7 or not 2 <= len(traj) <= self.MAX_PLAN_ROWS
+                                 or not np.all(np.isfinite(traj)) or not (math.isfinite(traj_dt) and 0 < traj_dt <= 1.0)):
+            self.stats["plans_malformed"] += 1
+            return
         with self._lock:
             self._plan = {"q": q, "dq": dq, "seq": seq, "hold": bool(msg.get("hold", False)),
+                          "trajectory": traj, "traj_dt": traj_dt,
                           "sent": msg.get("sent"), "src_sent": msg.get("src_sent"), "applied": False}
             self._plan_wall = _now()
             self.stats["plans"] += 1
@@ -784,7 +803,11 @@ class RobotNode:
                         self._event("resume", "after a blocked command")
                     if plan is not None and plan["seq"] != applied_seq:
                         applied_seq = plan["seq"]
-                        sm.set_target(plan["q"], plan["dq"])
+                        if plan.get("trajectory") is not None:
+                            sm.follow(plan["trajectory"], plan["traj_dt"])  # Ruckig tracks the horizon
+                            self.stats["plans_followed"] += 1
+                        else:
+                            sm.set_target(plan["q"], plan["dq"])
                         if plan.get("sent") is not None:
                             self.latency_plan.append(now - float(plan["sent"]))
                         if plan.get("src_sent") is not None:
@@ -877,6 +900,7 @@ class RobotNode:
         return {
             "duration_s": round(self.t, 3), "limits": dict(limits), "limit_violations": int(sum(limits.values())),
             "plans": self.stats["plans"], "plans_malformed": self.stats["plans_malformed"],
+            "plans_followed": self.stats["plans_followed"],
             "stops": self.stats["stops"], "resumes": self.stats["resumes"], "gate_blocked": self.stats["gate_blocked"],
             "backend_errors": self.stats["backend_errors"], "late_skips": self.stats["late_skips"],
             "events": self.events[-50:],

@@ -27,7 +27,7 @@ TOPICS: dict[str, str] = {
     "cues": "director -> monitor: Cues.to_dict() per tick",
     "shot": "director -> monitor: {t, shot, kind, modifiers, movement, cue} on change",
     "tick": "director -> monitor: TickSnapshot.to_dict() per tick",
-    "plan": "director -> robot: {t, q, dq, dt, status, seq} per planner cycle (10 Hz)",
+    "plan": "director -> robot: {t, q, dq, dt, status, seq[, trajectory]} per planner cycle (10 Hz)",
     "robot/state": "robot -> director, monitor: {t, q, dq} at 100 Hz",
     "control": "monitor -> director: {kind: pause|step|inject|reload, ...}",
     "heartbeat": "every node: {node, t} at 2 Hz (liveness; the watchdog reads it)",
