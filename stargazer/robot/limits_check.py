@@ -133,6 +133,12 @@ class SafetyGate:
             return f"joint {int(np.argmax(~np.isfinite(q))) + 1} position is not finite"
         if not np.all(np.isfinite(dq)):
             return f"joint {int(np.argmax(~np.isfinite(dq))) + 1} velocity is not finite"
+        if (
+            (q >= lim.lower - self.abs_tol).all()
+            and (q <= lim.upper + self.abs_tol).all()
+            and (np.abs(dq) <= lim.velocity * (1 + self.rel_tol) + self.abs_tol).all()
+        ):
+            return None  # the common case, without a Python loop; the loop below names the joint
         for j in range(n):
             if q[j] < lim.lower[j] - self.abs_tol:
                 return f"joint {j + 1} position {q[j]:.4f} < lower limit {lim.lower[j]:.4f} rad"

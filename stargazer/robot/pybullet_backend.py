@@ -137,10 +137,13 @@ class PyBulletBackend:
         reason = self._gate.check(q, dq)
         if reason:
             raise BackendError(f"command rejected: {reason}")
-        self._set(q, dq)
+        # kinematic simulation: the pose is applied when something looks at it (state, poses,
+        # render), so streaming 1 kHz samples costs no PyBullet calls in between
+        self._pending = (q, dq)
         self._t += self.dt
 
     def state(self) -> JointState:
+        self._flush()
         p = self._p
         js = p.getJointStates(self.robot, self._arm, physicsClientId=self._cid)
         return JointState(self._t, np.array([s[0] for s in js]), np.array([s[1] for s in js]))
@@ -180,6 +183,7 @@ class PyBulletBackend:
         if link not in self._links:
             raise KeyError(f"unknown link '{link}' (known: {', '.join(self._links)})")
         idx = self._links[link]
+        self._flush()
         if idx < 0:
             pos, orn = p.getBasePositionAndOrientation(self.robot, physicsClientId=self._cid)
         else:
@@ -243,7 +247,14 @@ class PyBulletBackend:
         return {k: v.copy() for k, v in self._pose.items()}
 
     # -- internals -----------------------------------------------------------------------
+    def _flush(self) -> None:
+        pending = getattr(self, "_pending", None)
+        if pending is not None:
+            self._pending = None
+            self._set(*pending)
+
     def _set(self, q: np.ndarray, dq: np.ndarray) -> None:
+        self._pending = None
         p = self._p
         for j, qi, dqi in zip(self._arm, q, dq):
             p.resetJointState(self.robot, j, float(qi), float(dqi), physicsClientId=self._cid)
