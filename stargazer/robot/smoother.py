@@ -275,8 +275,9 @@ class JointSmoother:
     def _clamp(self, q, dq):
         """Target (q, dq) clamped into the range, with a speed from which braking fits in it."""
         lim = self.limits
-        q = np.clip(q, lim.lower, lim.upper)
-        dq = np.clip(dq, -lim.velocity, lim.velocity)
+        # np.minimum/np.maximum: the same as np.clip, without its Python overhead (1 kHz path)
+        q = np.minimum(np.maximum(q, lim.lower), lim.upper)
+        dq = np.minimum(np.maximum(dq, -lim.velocity), lim.velocity)
         # braking from (q, dq) must fit in the range: v^2/(2a) + v*a/(2j) <= room
         room = np.where(dq > 0, lim.upper - q, q - lim.lower)
         dq = np.sign(dq) * np.minimum(np.abs(dq), self._max_speed_with_room(np.maximum(room, 0.0)))
@@ -375,11 +376,15 @@ class JointSmoother:
     # -- internals -----------------------------------------------------------------------
     def _max_speed_with_room(self, room: np.ndarray) -> np.ndarray:
         """Largest speed from which a stop (zero acceleration at start) fits in ``room``."""
-        a, j = self.limits.acceleration, self.limits.jerk
-        # solve v^2/(2a) + v*a/(2j) = room for v >= 0 (conservative bound on the braking distance)
-        b = a / (2 * j)
-        c = 1 / (2 * a)
-        return (-b + np.sqrt(b * b + 4 * c * room)) / (2 * c) * 0.98
+        consts = getattr(self, "_brake_consts", None)
+        if consts is None or consts[0] is not self.limits:
+            a, j = self.limits.acceleration, self.limits.jerk
+            # solve v^2/(2a) + v*a/(2j) = room for v >= 0 (conservative bound on the braking distance)
+            b = a / (2 * j)
+            c = 1 / (2 * a)
+            consts = self._brake_consts = (self.limits, b, b * b, 4 * c, 0.98 / (2 * c))
+        _, b, bb, c4, scale = consts
+        return (np.sqrt(bb + c4 * room) - b) * scale
 
     def _input(self) -> ruckig.InputParameter:
         inp = ruckig.InputParameter(self.n)
@@ -458,7 +463,7 @@ class JointSmoother:
             q, dq, ddq = ref.at(self.t + horizon)
             q2, dq2 = self._clamp(q, dq)
             # the reference's acceleration, unless clamping changed the position or velocity
-            ddq = np.where((q2 == q) & (dq2 == dq), np.clip(ddq, -lim.acceleration, lim.acceleration), 0.0)
+            ddq = np.where((q2 == q) & (dq2 == dq), np.minimum(np.maximum(ddq, -lim.acceleration), lim.acceleration), 0.0)
             inp.target_position = q2.tolist()
             inp.target_velocity = dq2.tolist()
             inp.target_acceleration = ddq.tolist()
