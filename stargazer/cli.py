@@ -62,6 +62,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into `head` and closed
+        return 0
     except OSError as err:  # a path the user gave: missing, not a directory, no permission
         where = f"{err.filename}: " if err.filename else ""
         print(f"stargazer {args.command}: {where}{err.strerror or err}", file=sys.stderr)
@@ -73,8 +75,6 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"stargazer {args.command}: robot: {err}", file=sys.stderr)
         return 1
-    except BrokenPipeError:
-        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -45,16 +45,12 @@ def _eval_pointing(args) -> dict:
     t0 = time.perf_counter()
     p = clf.confidence_normalised(Xn)
     dt = time.perf_counter() - t0
+    from .train_pointing import pr_at  # the scoring helper only; it imports no torch
+
     pred = p >= thr
-    tp = int((pred & (y == 1)).sum())
-    fp = int((pred & (y == 0)).sum())
-    fn = int((~pred & (y == 1)).sum())
-    tn = int((~pred & (y == 0)).sum())
-    precision = tp / (tp + fp) if tp + fp else 1.0
-    recall = tp / (tp + fn) if tp + fn else 1.0
-    f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
-    out = {"file": args.file, "rows": int(len(y)), "threshold": thr, "precision": precision, "recall": recall, "f1": f1,
-           "confusion": {"tp": tp, "fp": fp, "fn": fn, "tn": tn}, "us_per_row": 1e6 * dt / len(y)}
+    at = pr_at(p, y, thr)
+    out = {"file": args.file, "rows": int(len(y)), "threshold": thr, "precision": at["precision"], "recall": at["recall"],
+           "f1": at["f1"], "confusion": {k: at[k] for k in ("tp", "fp", "fn", "tn")}, "us_per_row": 1e6 * dt / len(y)}
     if args.errors:
         out["errors"] = [{"line": int(i) + 2, "label": int(y[i]), "confidence": float(p[i])}
                          for i in range(len(y)) if pred[i] != bool(y[i])]

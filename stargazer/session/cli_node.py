@@ -28,14 +28,7 @@ def _endpoint(text: str) -> str:
     return text
 
 
-def _positive(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got '{text}'") from None
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got '{text}'")
-    return v
+from .cli_run import _positive  # noqa: E402  (one parser for positive numbers)
 
 
 def _common(p: argparse.ArgumentParser) -> None:
