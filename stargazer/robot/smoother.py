@@ -64,7 +64,7 @@ from .kinematics import Limits
 #: reference (one sample: where the reference is within the limits the stream *is* the reference)
 LOOKAHEAD = 0.001
 #: default time (s) in which a followed reference joins the plan from the current state
-BLEND = 0.3
+BLEND = 0.15
 
 
 @dataclass(frozen=True)
