@@ -26,7 +26,7 @@ if no new target comes, brakes, so a 10 Hz waypoint stream accelerates and brake
 every cycle.  ``follow`` instead builds a :class:`Reference`: the plan's own quintic spline
 through its waypoints (at rest at the horizon's end) plus a quintic correction that starts at
 the smoother's current position, velocity *and* acceleration and fades out within ``blend``
-(0.15 s), so a re-plan never steps the acceleration and a plan that disagrees with the current
+(0.3 s), so a re-plan never steps the acceleration and a plan that disagrees with the current
 motion is joined smoothly.  At every ``update`` Ruckig computes the jerk-limited trajectory
 that reaches the reference's state (position, velocity, acceleration) ``lookahead`` (one
 sample) ahead in exactly that time (``minimum_duration``) and the stream takes its first sample.
@@ -64,7 +64,7 @@ from .kinematics import Limits
 #: reference (one sample: where the reference is within the limits the stream *is* the reference)
 LOOKAHEAD = 0.001
 #: default time (s) in which a followed reference joins the plan from the current state
-BLEND = 0.15
+BLEND = 0.3
 
 
 @dataclass(frozen=True)
