@@ -743,35 +743,28 @@ def _compiled(solver) -> str | None:
 
     Returns the library path, or None (interpreted) when no C compiler works.
     """
-    cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
-    if cc is None:
-        return None
-    with tempfile.TemporaryDirectory() as tmp:
-        cwd = os.getcwd()
-        try:
-            os.chdir(tmp)
-            solver.generate_dependencies("camera_nlp.c")
-        finally:
-            os.chdir(cwd)
-        src = Path(tmp, "camera_nlp.c").read_bytes()
-        digest = hashlib.sha256(src + ca.__version__.encode()).hexdigest()[:16]
-        out = cache_dir() / f"camera_nlp_{digest}.so"
-        if out.exists():
-            return str(out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        print(f"stargazer: compiling the planner NLP once ({out}) ...", file=sys.stderr, flush=True)
-        part = out.with_suffix(f".{os.getpid()}.part")
-        res = subprocess.run([cc, "-O1", "-fPIC", "-shared", str(Path(tmp, "camera_nlp.c")), "-o", str(part), "-lm"],
-                             capture_output=True, text=True)
-        if res.returncode != 0:
-            print(f"stargazer: planner compile failed, using the interpreted NLP: {res.stderr[-300:]}", file=sys.stderr)
-            return None
-        os.replace(part, out)  # atomic: parallel builders never see a half-written library
-        return str(out)
+    return _shared_library("camera_nlp", lambda c_file: solver.generate_dependencies(c_file),
+                           "the planner NLP", "using the interpreted NLP")
 
 
 def _compiled_functions(functions, stem: str) -> str | None:
     """Compile CasADi functions into one cached shared library (None when no C compiler works)."""
+
+    def generate(c_file: str) -> None:
+        cg = ca.CodeGenerator(c_file)
+        for fn in functions:
+            cg.add(fn)
+        cg.generate()
+
+    return _shared_library(stem, generate, "the planner's RTI functions", "using interpreted functions")
+
+
+def _shared_library(stem: str, generate, what: str, fallback: str) -> str | None:
+    """``generate(f"{stem}.c")`` in a scratch folder, then compile it once into the cache.
+
+    The library is named by a hash of the C source and the CasADi version, so an unchanged
+    problem reuses it; parallel builders never see a half-written file.
+    """
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
     if cc is None:
         return None
@@ -779,10 +772,7 @@ def _compiled_functions(functions, stem: str) -> str | None:
         cwd = os.getcwd()
         try:
             os.chdir(tmp)
-            cg = ca.CodeGenerator(f"{stem}.c")
-            for fn in functions:
-                cg.add(fn)
-            cg.generate()
+            generate(f"{stem}.c")
         finally:
             os.chdir(cwd)
         src = Path(tmp, f"{stem}.c")
@@ -791,12 +781,12 @@ def _compiled_functions(functions, stem: str) -> str | None:
         if out.exists():
             return str(out)
         out.parent.mkdir(parents=True, exist_ok=True)
-        print(f"stargazer: compiling the planner's RTI functions once ({out}) ...", file=sys.stderr, flush=True)
+        print(f"stargazer: compiling {what} once ({out}) ...", file=sys.stderr, flush=True)
         part = out.with_suffix(f".{os.getpid()}.part")
         res = subprocess.run([cc, "-O1", "-fPIC", "-shared", str(src), "-o", str(part), "-lm"],
                              capture_output=True, text=True)
         if res.returncode != 0:
-            print(f"stargazer: RTI compile failed, using interpreted functions: {res.stderr[-300:]}", file=sys.stderr)
+            print(f"stargazer: compiling {what} failed, {fallback}: {res.stderr[-300:]}", file=sys.stderr)
             return None
-        os.replace(part, out)
+        os.replace(part, out)  # atomic
         return str(out)
