@@ -88,6 +88,31 @@ def test_robot_follows_the_horizon_with_much_lower_jerk_than_waypoints():
     assert err_follow < 0.005 and err_follow < 0.5 * err_target, (err_follow, err_target)
 
 
+class _StallingBackend(_PlanningBackend):
+    """Like the planning backend, but one command blocks for 0.8 s (a slow first call, a loaded machine)."""
+
+    def command(self, q, dq):
+        if len(self.q) == 500:
+            import time
+            time.sleep(0.8)
+        super().command(q, dq)
+
+
+def test_a_stall_of_the_robot_loop_itself_is_not_taken_for_a_silent_director():
+    from stargazer.robot.kinematics import NEUTRAL_Q, default_kinematics
+
+    kin = default_kinematics()
+    q0 = np.asarray(NEUTRAL_Q, float)
+    bus = LocalBus()
+    backend = _StallingBackend(bus, q0, horizon=True)
+    robot = RobotNode(bus, backend, kin=kin, q0=q0, quiet=True)
+    summary = robot.run(stop=threading.Event(), duration=1.5)
+    # the loop lost 0.8 s of wall time, more than plan_timeout (0.5 s), but plans kept coming
+    # every 0.1 s of robot time: the arm goes on following them
+    assert summary["stops"] == 0 and robot.events == []
+    assert summary["late_skips"] >= 1 and summary["plans_followed"] >= 14
+
+
 @pytest.mark.parametrize("bad", [
     {"trajectory": [[0.0] * 7]},                                   # one row
     {"trajectory": [[0.0] * 6, [0.0] * 6]},                        # 6 joints

@@ -185,3 +185,26 @@ def test_truck_turns_heading_to_look_dir(planner, kin):
     heading = math.atan2(z[1], z[0])
     assert abs(heading - ang) < math.radians(6)
     assert res[-1][1].framing_error < 0.03
+
+
+def _errors_at_zoom(planner, zoom, ticks=4):
+    planner.reset(NEUTRAL_Q)
+    req = action([1.2, 0.25, 0.05], zoom=zoom)
+    return [r.framing_error for _, r, _ in run(planner, [req] * ticks)]
+
+
+def test_framing_counts_in_image_units_so_a_zoomed_shot_is_reframed_as_fast(planner):
+    wide, tight = _errors_at_zoom(planner, 1.0), _errors_at_zoom(planner, 2.0)
+    # the same subject off-centre is twice as far off in a 2x frame at the start; weighing the
+    # framing angle by zoom^2 makes the planner close that gap about as fast as in the wide frame
+    assert tight[0] > 1.5 * wide[0]
+    assert tight[1] < 1.3 * wide[1] and tight[2] < 0.01
+
+
+def test_the_subject_prediction_decays_over_the_horizon(kin):
+    cfg = PlannerConfig(horizon=10, dt=0.1, prediction_tau=0.15)
+    leads = CameraPlanner(kin, cfg).prediction_leads()
+    assert np.all(np.diff(leads) > 0) and leads[-1] < 0.15          # never further than tau ahead
+    assert leads[0] == pytest.approx(0.15 * (1 - math.exp(-0.1 / 0.15)))
+    const = CameraPlanner(kin, PlannerConfig(horizon=10, dt=0.1, prediction_tau=None)).prediction_leads()
+    assert np.allclose(const, 0.1 * np.arange(1, 11))               # constant velocity

@@ -11,7 +11,7 @@ The decision variables are the joint positions ``q_1 .. q_N`` (``q_0`` is the me
 configuration); the camera pose at every step comes from the CasADi FK
 (:mod:`stargazer.planner.casadi_fk`), so reachability, joint limits and conditioning live
 inside the problem instead of in a recovery move.  A shot only changes *parameter values*:
-subject position and velocity (constant-velocity prediction over the horizon), desired
+subject position and velocity (a decaying-velocity prediction over the horizon), desired
 distance, image target and field of view, pitch target, ground-plane look direction, every
 weight (0 = off), orbit reference points, keep-out spheres and the table plane.
 
@@ -25,7 +25,8 @@ Costs (mean over the horizon; each scaled so that the default :class:`Weights` b
   the image's down axis projected on the ground; with a level horizon ``|h| = cos p + sin p
   >= 1`` so it never vanishes, even looking straight down) against ``look_dir``, as
   ``|h| - h . d`` (proportional to ``1 - cos`` of the heading error);
-* image framing ``|unit(R^T (s - x)) - d*|^2`` with ``d*`` the ray through ``image_target``;
+* image framing ``|unit(R^T (s - x)) - d*|^2`` with ``d*`` the ray through ``image_target``,
+  weighted by ``zoom^2`` (an angle off-target fills more of a zoomed-in frame);
 * level horizon: the square of the camera x axis' z component (well defined everywhere);
 * orbit: ``|x - ref_k|^2`` towards the arc reference of each step.
 
@@ -101,6 +102,8 @@ class PlannerConfig:
     #: conditioning proxies: elbow q4 <= elbow_max, wrist q6 >= wrist_min (rad)
     elbow_max: float = -0.35
     wrist_min: float = 0.35
+    #: time constant (s) of the subject's predicted velocity over the horizon (None = constant velocity)
+    prediction_tau: float | None = 0.15
     #: fraction of the smoother's (camera-scaled) velocity limits the plan may use
     velocity_fraction: float = 0.9
     #: fraction of the smoother's acceleration limits the plan may use (second differences; 0 = no bound)
@@ -144,6 +147,15 @@ _S_QACC = 0.01  # joint acceleration
 _S_QJERK = 1e-4  # joint jerk
 _S_QVEL = 0.01  # joint speed
 _RHO = 1.0e3  # L1 penalty on slack of soft constraints
+
+
+def _zoom_gain(req: CameraRequest) -> float:
+    """How much a framing angle counts at the request's field of view, relative to zoom 1."""
+    from .request import BASE_FOV_DEG
+
+    base = math.tan(math.radians(BASE_FOV_DEG) / 2.0)
+    t = math.tan(float(req.fov) / 2.0)
+    return float((base / t) ** 2) if math.isfinite(t) and t > 1e-6 else 1.0
 
 
 def _snorm(v, eps=1e-6):
@@ -301,7 +313,7 @@ class CameraPlanner:
         q2 = sol_q[2] if N >= 2 else sol_q[1] + (sol_q[1] - sol_q[0])
         dq1 = np.clip((q2 - sol_q[0]) / (2 * dt), -vmax, vmax)
         T1 = self.kin.camera_pose(q1)
-        subj = np.asarray(req.subject, float) + np.asarray(req.subject_velocity, float) * dt
+        subj = np.asarray(req.subject, float) + np.asarray(req.subject_velocity, float) * self.prediction_leads()[0]
         if req.movement == "orbit" and req.orbit is not None:
             subj = np.asarray(req.orbit.center, float)
         fe = framing_error(T1, req, subject=subj)
@@ -316,6 +328,20 @@ class CameraPlanner:
             framing_error=fe,
             camera_position=T1[:3, 3].copy(),
         )
+
+    def prediction_leads(self) -> np.ndarray:
+        """How far (s) along its measured velocity the subject is predicted at steps 1..N.
+
+        Constant velocity (``k * dt``) when ``prediction_tau`` is None; otherwise the velocity
+        decays with that time constant, ``tau (1 - exp(-k dt / tau))``: hands move in short
+        reaches, and a velocity measured now says little about where they are a second later.
+        """
+        cfg = self.config
+        k = np.arange(1, cfg.horizon + 1) * cfg.dt
+        tau = cfg.prediction_tau
+        if tau is None or tau <= 0:
+            return k
+        return tau * (1.0 - np.exp(-k / tau))
 
     # -- fallback -------------------------------------------------------------------------
     def _shifted(self, q0):
@@ -376,7 +402,7 @@ class CameraPlanner:
         N, dt, K = cfg.horizon, cfg.dt, cfg.max_keepouts
         P = _Params()
         for name, size in [
-            ("q0", 7), ("dq0", 7), ("s", 3), ("vs", 3), ("D", 1), ("dcam", 3), ("sinp", 1), ("look", 2),
+            ("q0", 7), ("dq0", 7), ("s", 3), ("vs", 3), ("lead", N), ("D", 1), ("dcam", 3), ("sinp", 1), ("look", 2),
             ("w_smooth", 1), ("w_dist", 1), ("w_pitch", 1), ("w_orient", 1), ("w_frame", 1), ("w_level", 1),
             ("w_ref", 1), ("ref", 3 * N), ("spheres", 4 * K), ("table_z", 1), ("x0", 3), ("vc0", 3),
         ]:
@@ -415,7 +441,7 @@ class CameraPlanner:
         for k in range(1, N + 1):
             qk = qs[k]
             x, R = self.fk.pose(qk)
-            s_k = g("s") + g("vs") * (k * dt)
+            s_k = g("s") + g("vs") * g("lead")[k - 1]
             v = (qk - qs[k - 1]) / dt
             a = (v - v_prev) / dt
             vc = (x - x_prev) / dt
@@ -704,13 +730,16 @@ class CameraPlanner:
             refs = np.concatenate([self.orbit_reference(o, t + k * dt, x0) for k in range(1, N + 1)])
         put("s", subject)
         put("vs", vs if np.all(np.isfinite(vs)) else np.zeros(3))
+        put("lead", self.prediction_leads())
         put("D", D)
         put("sinp", math.sin(pitch) if pitch is not None else 0.0)
         put("w_smooth", w.smooth)
         put("w_dist", w_dist)
         put("w_pitch", w_pitch)
         put("w_orient", w_orient)
-        put("w_frame", w.framing)
+        # the framing residual is an angle; what the viewer sees is that angle over the frame's
+        # half-width, so a zoomed-in shot weighs it by (tan(fov_1x / 2) / tan(fov / 2))^2 = zoom^2
+        put("w_frame", w.framing * _zoom_gain(req))
         put("w_level", cfg.level_weight)
         put("w_ref", w_ref)
         put("ref", refs)

@@ -26,7 +26,7 @@ if no new target comes, brakes, so a 10 Hz waypoint stream accelerates and brake
 every cycle.  ``follow`` instead builds a :class:`Reference`: the plan's own quintic spline
 through its waypoints (at rest at the horizon's end) plus a quintic correction that starts at
 the smoother's current position, velocity *and* acceleration and fades out within ``blend``
-(0.3 s), so a re-plan never steps the acceleration and a plan that disagrees with the current
+(0.15 s), so a re-plan never steps the acceleration and a plan that disagrees with the current
 motion is joined smoothly.  At every ``update`` Ruckig computes the jerk-limited trajectory
 that reaches the reference's state (position, velocity, acceleration) ``lookahead`` (one
 sample) ahead in exactly that time (``minimum_duration``) and the stream takes its first sample.
@@ -57,6 +57,8 @@ import math
 
 import numpy as np
 import ruckig
+# imported here, not on the first follow(): a cold scipy import inside the 1 kHz loop stalls it
+from scipy.interpolate import make_interp_spline
 
 from .kinematics import Limits
 
@@ -64,7 +66,7 @@ from .kinematics import Limits
 #: reference (one sample: where the reference is within the limits the stream *is* the reference)
 LOOKAHEAD = 0.001
 #: default time (s) in which a followed reference joins the plan from the current state
-BLEND = 0.3
+BLEND = 0.15
 
 
 @dataclass(frozen=True)
@@ -113,13 +115,11 @@ class Reference:
     next waypoint.  ``blend=None`` instead interpolates the future waypoints exactly, starting
     in the given state (stiffer: the plan's first step must be feasible from that state)::
 
-        ref = Reference(0.0, q, dq, ddq, trajectory, times=0.1 * np.arange(N + 1), blend=0.3)
+        ref = Reference(0.0, q, dq, ddq, trajectory, times=0.1 * np.arange(N + 1), blend=0.15)
         q_ref, dq_ref, ddq_ref = ref.at(0.25)
     """
 
     def __init__(self, t0: float, q0, dq0, ddq0, waypoints, times, blend: float | None = BLEND):
-        from scipy.interpolate import make_interp_spline
-
         q0, dq0, ddq0 = (np.asarray(v, float) for v in (q0, dq0, ddq0))
         y = np.atleast_2d(np.asarray(waypoints, float))
         x = np.asarray(times, float)

@@ -24,6 +24,8 @@ The robot node runs the jerk-limited smoother, the safety gate and the backend a
 the wall clock toward the latest ``plan``.  If no plan arrives for ``plan_timeout`` seconds
 (the director was killed, the network went away) or the director asks it to hold, it brakes to
 rest along a jerk-limited path (:meth:`JointSmoother.stop`), and resumes when plans return.
+A plan's age is counted in the robot's own samples since it arrived, so a stall of the robot
+loop itself (a loaded machine, a slow first call) is not mistaken for a silent director.
 """
 
 from __future__ import annotations
@@ -654,7 +656,8 @@ class DirectorNode:
 # ============================================================================ robot
 @dataclasses.dataclass
 class RobotConfig:
-    #: seconds without a plan (or with the director asking to hold) before the arm brakes
+    #: seconds of robot time (1 kHz samples run) without a new plan, or with the director asking
+    #: to hold, before the arm brakes
     plan_timeout: float = 0.5
     #: seconds plans must be fresh again before the arm resumes
     resume_after: float = 0.2
@@ -685,7 +688,8 @@ class RobotNode:
         self.quiet = quiet
         self._lock = threading.Lock()
         self._plan: dict | None = None
-        self._plan_wall: float | None = None
+        self._plan_sample = 0  # the loop's sample count when the latest plan arrived
+        self._sample = 0        # the loop's sample count (written by the loop, read on arrival)
         self.stats = collections.Counter()
         self.events: list[dict] = []
         self.latency_plan: list[float] = []
@@ -723,7 +727,7 @@ class RobotNode:
             self._plan = {"q": q, "dq": dq, "seq": seq, "hold": bool(msg.get("hold", False)),
                           "trajectory": traj, "traj_dt": traj_dt,
                           "sent": msg.get("sent"), "src_sent": msg.get("src_sent"), "applied": False}
-            self._plan_wall = _now()
+            self._plan_sample = self._sample
             self.stats["plans"] += 1
 
     def _event(self, kind: str, message: str) -> None:
@@ -758,7 +762,7 @@ class RobotNode:
         state_every = max(1, int(round(1.0 / (cfg.state_rate * DT))))
         batch_q, batch_dq = [], []
         hold_reason: str | None = None
-        fresh_since: float | None = None
+        fresh_since: int | None = None  # sample from which plans are fresh again
         applied_seq = -1
         i = 0
         wall0 = time.perf_counter()
@@ -774,13 +778,15 @@ class RobotNode:
                     due = cfg.max_burst
                 for _ in range(due):
                     now = _now()
+                    self._sample = i
                     with self._lock:
-                        plan, plan_wall = self._plan, self._plan_wall
+                        plan, plan_sample = self._plan, self._plan_sample
                     # watchdog: stale plan, or the director asks to hold
                     reason = None
                     if plan is not None:
-                        if now - plan_wall > cfg.plan_timeout:
-                            reason = f"no plan for {now - plan_wall:.2f} s"
+                        age = (i - plan_sample) * DT  # robot time since the plan arrived
+                        if age > cfg.plan_timeout:
+                            reason = f"no plan for {age:.2f} s"
                         elif plan["hold"]:
                             reason = "director holds the arm"
                     if reason is not None:
@@ -791,8 +797,8 @@ class RobotNode:
                             self.stats["stops"] += 1
                             self._event("stop", reason)
                     elif hold_reason is not None and plan is not None and hold_reason != "safety":
-                        fresh_since = fresh_since or now
-                        if now - fresh_since >= cfg.resume_after:
+                        fresh_since = i if fresh_since is None else fresh_since
+                        if (i - fresh_since) * DT >= cfg.resume_after:
                             hold_reason = None
                             sm.resume()
                             self.stats["resumes"] += 1
