@@ -201,10 +201,27 @@ def test_framing_counts_in_image_units_so_a_zoomed_shot_is_reframed_as_fast(plan
     assert tight[1] < 1.3 * wide[1] and tight[2] < 0.01
 
 
-def test_the_subject_prediction_decays_over_the_horizon(kin):
-    cfg = PlannerConfig(horizon=10, dt=0.1, prediction_tau=0.15)
-    leads = CameraPlanner(kin, cfg).prediction_leads()
+def test_the_subject_prediction_decays_over_the_horizon(planner):
+    leads = planner.prediction_leads(0.15)
     assert np.all(np.diff(leads) > 0) and leads[-1] < 0.15          # never further than tau ahead
     assert leads[0] == pytest.approx(0.15 * (1 - math.exp(-0.1 / 0.15)))
-    const = CameraPlanner(kin, PlannerConfig(horizon=10, dt=0.1, prediction_tau=None)).prediction_leads()
-    assert np.allclose(const, 0.1 * np.arange(1, 11))               # constant velocity
+    assert np.allclose(planner.prediction_leads(None), 0.1 * np.arange(1, 11))  # constant velocity
+    assert np.all(planner.prediction_leads(0.0) == 0.0)                         # no prediction
+
+
+def test_a_decaying_prediction_does_not_carry_a_velocity_blip_a_second_ahead(planner, kin):
+    # the subject stands still but one noisy estimate says 0.3 m/s sideways: constant-velocity
+    # prediction drags the whole plan (and the camera's next steps) after it, a 0.15 s decay less,
+    # and no prediction not at all
+    from stargazer.planner.framing import framing_error
+
+    def error_after_blip(tau):
+        planner.reset(NEUTRAL_Q)
+        still = action([1.2, 0.0, 0.05])
+        blip = action([1.2, 0.0, 0.05], [0.0, 0.3, 0.0], prediction_tau=tau)
+        res = run(planner, [still] * 10 + [blip] + [still] * 5)
+        assert framing_error(kin.camera_pose(res[9][1].q), still) < 0.001  # settled before the blip
+        return sum(framing_error(kin.camera_pose(r.q), still) for _, r, _ in res[10:])
+
+    const, decay, none = error_after_blip(None), error_after_blip(0.15), error_after_blip(0.0)
+    assert decay < 0.65 * const and none < 0.002, (const, decay, none)

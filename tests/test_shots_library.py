@@ -361,3 +361,14 @@ def test_a_shot_override_can_reset_a_modifier_field(tmp_path):
     b = req(lib, "b", mods=Modifiers(framing="wide"))
     assert a.desired_distance() == pytest.approx(0.12 / TAN30)
     assert b.desired_distance() == pytest.approx(1.5 * 0.12 / TAN30) and b.weights.smooth == 5.0
+
+
+def test_the_subject_prediction_comes_from_the_shot(lib, tmp_path):
+    # the action shot's hands: a velocity that fades in 0.15 s; other shots: constant velocity
+    assert lib.get("action").request(cues()).prediction_tau == pytest.approx(0.15)
+    assert lib.get("instructor").request(cues()).prediction_tau is None
+    (tmp_path / "still.yaml").write_text("kind: custom\nsubject: {point: head, predict: 0 s}\n")
+    (tmp_path / "steady.yaml").write_text("kind: custom\nsubject: {point: head, predict: constant}\n")
+    user = ShotLibrary.load(DEFAULT_DIR, tmp_path)
+    assert user.get("still").request(cues()).prediction_tau == 0.0
+    assert user.get("steady").request(cues()).prediction_tau is None

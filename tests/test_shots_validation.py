@@ -37,6 +37,13 @@ CASES = {
                        ["{f}:2:24: subject: give either 'point' or 'prop', not both"]),
     "unknown_cue_value": ("kind: action\nsubject:\n  point: hands_mid\n  size: {value: hand_spread, scale: 2}\n",
                           ["{f}:4:17: subject.size.value: unknown cue value 'hand_spread' (did you mean 'hands_spread'?)"]),
+    "predict_word": ("kind: action\nsubject: {point: hands_mid, predict: constnat}\n",
+                     ["{f}:2:38: subject.predict: expected 'constant' or a time constant such as '0.15 s', "
+                      "got 'constnat' (did you mean 'constant'?)"]),
+    "predict_negative": ("kind: action\nsubject: {point: hands_mid, predict: -1 s}\n",
+                         ["{f}:2:38: subject.predict: cannot be negative, got -1 s"]),
+    "predict_angle": ("kind: action\nsubject: {point: hands_mid, predict: 3 deg}\n",
+                      ["{f}:2:38: subject.predict: '3 deg' is an angle; expected a duration (s, ms)"]),
     "fallback_on_fixed_point": ("kind: custom\nsubject: {point: [1, 0, 0], fallback: head}\n",
                                 ["{f}:2:29: subject.fallback: only a cue point subject can have fallbacks"]),
     "fraction_and_distance": ("kind: action\nsubject: hands_mid\nframing: {fraction: 0.5, distance: 0.4 m}\n",

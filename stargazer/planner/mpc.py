@@ -11,7 +11,8 @@ The decision variables are the joint positions ``q_1 .. q_N`` (``q_0`` is the me
 configuration); the camera pose at every step comes from the CasADi FK
 (:mod:`stargazer.planner.casadi_fk`), so reachability, joint limits and conditioning live
 inside the problem instead of in a recovery move.  A shot only changes *parameter values*:
-subject position and velocity (a decaying-velocity prediction over the horizon), desired
+subject position and velocity (constant-velocity prediction over the horizon, or a decaying
+one: ``CameraRequest.prediction_tau``), desired
 distance, image target and field of view, pitch target, ground-plane look direction, every
 weight (0 = off), orbit reference points, keep-out spheres and the table plane.
 
@@ -102,8 +103,6 @@ class PlannerConfig:
     #: conditioning proxies: elbow q4 <= elbow_max, wrist q6 >= wrist_min (rad)
     elbow_max: float = -0.35
     wrist_min: float = 0.35
-    #: time constant (s) of the subject's predicted velocity over the horizon (None = constant velocity)
-    prediction_tau: float | None = 0.15
     #: fraction of the smoother's (camera-scaled) velocity limits the plan may use
     velocity_fraction: float = 0.9
     #: fraction of the smoother's acceleration limits the plan may use (second differences; 0 = no bound)
@@ -313,7 +312,7 @@ class CameraPlanner:
         q2 = sol_q[2] if N >= 2 else sol_q[1] + (sol_q[1] - sol_q[0])
         dq1 = np.clip((q2 - sol_q[0]) / (2 * dt), -vmax, vmax)
         T1 = self.kin.camera_pose(q1)
-        subj = np.asarray(req.subject, float) + np.asarray(req.subject_velocity, float) * self.prediction_leads()[0]
+        subj = np.asarray(req.subject, float) + np.asarray(req.subject_velocity, float) * self.prediction_leads(req.prediction_tau)[0]
         if req.movement == "orbit" and req.orbit is not None:
             subj = np.asarray(req.orbit.center, float)
         fe = framing_error(T1, req, subject=subj)
@@ -329,18 +328,20 @@ class CameraPlanner:
             camera_position=T1[:3, 3].copy(),
         )
 
-    def prediction_leads(self) -> np.ndarray:
+    def prediction_leads(self, tau: float | None = None) -> np.ndarray:
         """How far (s) along its measured velocity the subject is predicted at steps 1..N.
 
-        Constant velocity (``k * dt``) when ``prediction_tau`` is None; otherwise the velocity
-        decays with that time constant, ``tau (1 - exp(-k dt / tau))``: hands move in short
-        reaches, and a velocity measured now says little about where they are a second later.
+        Constant velocity (``k * dt``) when ``tau`` (``CameraRequest.prediction_tau``) is
+        None; otherwise the velocity decays with that time constant, ``tau (1 - exp(-k dt /
+        tau))``, and ``tau = 0`` predicts no motion.  Hands move in short reaches, and a
+        velocity estimated from noisy frames says little about where they are a second later.
         """
         cfg = self.config
         k = np.arange(1, cfg.horizon + 1) * cfg.dt
-        tau = cfg.prediction_tau
-        if tau is None or tau <= 0:
+        if tau is None or not math.isfinite(tau):
             return k
+        if tau <= 0:
+            return np.zeros_like(k)
         return tau * (1.0 - np.exp(-k / tau))
 
     # -- fallback -------------------------------------------------------------------------
@@ -730,7 +731,7 @@ class CameraPlanner:
             refs = np.concatenate([self.orbit_reference(o, t + k * dt, x0) for k in range(1, N + 1)])
         put("s", subject)
         put("vs", vs if np.all(np.isfinite(vs)) else np.zeros(3))
-        put("lead", self.prediction_leads())
+        put("lead", self.prediction_leads(req.prediction_tau))
         put("D", D)
         put("sinp", math.sin(pitch) if pitch is not None else 0.0)
         put("w_smooth", w.smooth)

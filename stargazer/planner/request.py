@@ -64,6 +64,10 @@ class CameraRequest:
     shot: str
     subject: np.ndarray
     subject_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    #: how the planner extrapolates ``subject_velocity`` over its horizon: None = constant
+    #: velocity; a time constant (s) = the velocity decays, so the subject is predicted at most
+    #: that far ahead along it (0 = no prediction)
+    prediction_tau: float | None = None
     #: diameter of what must fit in the frame (m)
     subject_size: float = 0.3
     #: fraction of the frame width ``subject_size`` should span; ignored when ``distance`` is set

@@ -167,6 +167,8 @@ class SubjectSpec:
     fallback: tuple[str, ...] = ()
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     size: SizeSpec = field(default_factory=SizeSpec)
+    #: time constant (s) of the planner's velocity prediction; None = constant velocity
+    predict: float | None = None
 
     @property
     def key(self) -> str:
@@ -366,6 +368,7 @@ class Shot:
             shot=self.name,
             subject=subject,
             subject_velocity=velocity,
+            prediction_tau=self.subject.predict,
             subject_size=float(size),
             frame_fraction=float(fraction),
             distance=float(distance),

@@ -29,7 +29,7 @@ from .units import UnitError, parse_angle, parse_duration, parse_length, parse_n
 
 SHOT_FIELDS = ("name", "kind", "description", "subject", "framing", "pitch", "orientation", "zoom",
                "movement", "weights", "min_dwell", "keepouts", "modifiers")
-SUBJECT_FIELDS = ("point", "prop", "offset", "size", "fallback")
+SUBJECT_FIELDS = ("point", "prop", "offset", "size", "fallback", "predict")
 SIZE_FIELDS = ("value", "scale", "default", "min", "max")
 FRAMING_FIELDS = ("fraction", "distance", "place")
 ORIENTATION_FIELDS = ("rule", "rotate", "direction")
@@ -301,10 +301,19 @@ def _subject(r: Reader, value: Any, loc: Location, field: str) -> SubjectSpec | 
             fallback = tuple(names)
         else:
             r.error(l, f"{field}.fallback: expected a cue point name or a list of them, got {type_name(v)}")
+    predict = None
+    if "predict" in doc:
+        v = doc["predict"]
+        if isinstance(v, str) and not any(ch.isdigit() for ch in v):  # a word: only 'constant' is one
+            if v.strip() != "constant":
+                r.error(doc.value_loc("predict"), f"{field}.predict: expected 'constant' or a time constant "
+                        f"such as '0.15 s', got '{v}'{suggest(v.strip(), ('constant',))}")
+        else:
+            predict = r.get(doc, "predict", lambda v, l, f: _nonneg_duration(r, v, l, f), f"{field}.predict")
     if point is None and fixed is None and prop is None:
         raise _Bad
     return SubjectSpec(point=point, fixed=fixed, prop=prop, fallback=tuple(x for x in fallback if x),
-                       offset=offset, size=size)
+                       offset=offset, size=size, predict=predict)
 
 
 def _prop(r: Reader, value: Any, loc: Location, field: str) -> str:
