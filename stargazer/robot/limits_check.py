@@ -111,9 +111,23 @@ class SafetyGate:
         self.rel_tol = rel_tol
         self.abs_tol = abs_tol
         self.blocked = 0
+        # the common case in one comparison per array (checked at 1 kHz, often twice per sample)
+        self._mid = (limits.upper + limits.lower) / 2.0
+        self._half = (limits.upper - limits.lower) / 2.0 + abs_tol
+        self._vmax = limits.velocity * (1 + rel_tol) + abs_tol
+        self._shape = limits.lower.shape
+
+    def passes(self, q, dq) -> bool:
+        """True exactly when :meth:`check` would return ``None`` (for float arrays; not counted)."""
+        # NaN compares false, so a non-finite command fails here and check() gives the reason
+        return (isinstance(q, np.ndarray) and isinstance(dq, np.ndarray) and q.shape == self._shape
+                and dq.shape == self._shape and bool((np.abs(q - self._mid) <= self._half).all())
+                and bool((np.abs(dq) <= self._vmax).all()))
 
     def check(self, q, dq=None) -> str | None:
         """``None`` when ``(q, dq)`` is inside every limit, else the reason (and it is counted)."""
+        if dq is not None and self.passes(q, dq):
+            return None
         reason = self._reason(q, dq)
         if reason:
             self.blocked += 1

@@ -51,6 +51,7 @@ is C2 with every jerk inside the limit.
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import math
@@ -142,6 +143,7 @@ class Reference:
         # Taylor coefficients per interval: c[i, m] = spl^(m)(x_i) / m!
         self._c = np.stack([spl(starts, m) / math.factorial(m) for m in range(6)], axis=1)
         self._x = starts
+        self._xs = [float(v) for v in starts]  # interval starts, for bisect
         self._xend = float(x[-1])
         self._end = y[-1].copy()
         self._m = np.arange(6, dtype=float)
@@ -156,6 +158,7 @@ class Reference:
                             (30 * e + 16 * v * T + 3 * a * T**2) / (2 * T**4),
                             (-12 * e - 6 * v * T - a * T**2) / (2 * T**5)])
         self.duration = max(self._xend, T)
+        self._cb = np.concatenate([self._c, np.broadcast_to(self._b, self._c.shape)], axis=1)  # (n, 12, joints)
 
     @property
     def t_end(self) -> float:
@@ -167,25 +170,40 @@ class Reference:
         return self._end.copy()
 
     def _poly(self, c: np.ndarray, h: float):
-        m = self._m
-        hp = h ** m  # 1, h, h^2, ... h^5
-        return hp @ c, (m[1:] * hp[:-1]) @ c[1:], (m[2:] * (m[2:] - 1) * hp[:-2]) @ c[2:]
+        B = _basis(h)
+        r = B @ c  # rows: value, first and second derivative
+        return r[0], r[1], r[2]
 
     def _plan(self, s: float):
         if s >= self._xend:
             z = np.zeros_like(self._end)
             return self._end.copy(), z, z.copy()
-        i = max(int(np.searchsorted(self._x, s, side="right")) - 1, 0)
-        return self._poly(self._c[i], s - self._x[i])
+        i = max(bisect.bisect_right(self._xs, s) - 1, 0)
+        return self._poly(self._c[i], s - self._xs[i])
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(q, dq, ddq)`` at time ``t`` (clamped to the start; at rest after :attr:`t_end`)."""
         s = max(float(t) - self.t0, 0.0)
+        if s < self._blend and s < self._xend:
+            # the plan and its start correction in one product: [B(h) B(s)] @ [c_i; b]
+            i = max(bisect.bisect_right(self._xs, s) - 1, 0)
+            r = np.hstack([_basis(s - self._xs[i]), _basis(s)]) @ self._cb[i]
+            return r[0], r[1], r[2]
         q, dq, ddq = self._plan(s)
         if s < self._blend:
             e, de, dde = self._poly(self._b, s)
             q, dq, ddq = q + e, dq + de, ddq + dde
         return q, dq, ddq
+
+
+def _basis(h: float) -> np.ndarray:
+    """(3, 6): row m evaluates the m-th derivative of ``sum_k c_k h^k`` (k = 0..5)."""
+    h2 = h * h
+    h3 = h2 * h
+    h4 = h3 * h
+    return np.array([[1.0, h, h2, h3, h4, h4 * h],
+                     [0.0, 1.0, 2 * h, 3 * h2, 4 * h3, 5 * h4],
+                     [0.0, 0.0, 2.0, 6 * h, 12 * h2, 20 * h3]])
 
 
 class JointSmoother:

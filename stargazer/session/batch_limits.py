@@ -21,17 +21,8 @@ from ..robot.limits_check import KINDS, LimitMonitor
 
 
 def gate_passes(gate, q: np.ndarray, dq: np.ndarray) -> bool:
-    fast = getattr(gate, "_session_fast", None)
-    if fast is None:
-        lim = gate.limits
-        mid = (lim.upper + lim.lower) / 2.0
-        half = (lim.upper - lim.lower) / 2.0 + gate.abs_tol
-        vmax = lim.velocity * (1 + gate.rel_tol) + gate.abs_tol
-        fast = gate._session_fast = (mid, half, vmax, lim.lower.shape)
-    mid, half, vmax, shape = fast
-    # NaN compares false, so a non-finite command fails here and the gate gives the reason
-    return q.shape == shape and dq.shape == shape and bool((np.abs(q - mid) <= half).all()) \
-        and bool((np.abs(dq) <= vmax).all())
+    """``gate.passes(q, dq)``: True exactly when ``gate.check(q, dq)`` would return ``None``."""
+    return gate.passes(q, dq)
 
 
 class BatchLimitMonitor(LimitMonitor):

@@ -1,6 +1,6 @@
-# Study task (P4): clay model making - a small figure, much of it at tight framing, about 4.5 minutes.
+# Study task (P4): clay model making - a small figure, much of it at tight framing, about 5 minutes.
 name: clay
-description: Knead, roll the body, shape the head, add facial features up close, show the figure around.
+description: Knead, roll the body, shape the head, add facial features up close, add the wings, show the figure around.
 seed: 31
 props:
   clay: [1.30, 0.00, 0.03]
@@ -78,6 +78,26 @@ timeline:
   - do: work
     region: figure
     duration: 18.0
+  - do: point
+    hand: right
+    target: tools
+    duration: 3.5
+  - do: work
+    region: figure
+    radius: 0.08
+    duration: 22.0
+    speed: 0.2
+  - do: say
+    text: From the top you can see the wings are the same length
+    intent: high
+  - do: work
+    region: figure
+    duration: 18.0
+  - do: hide_hand
+    hand: right
+  - do: work
+    region: figure
+    duration: 9.5
   - do: present_two_hands
     target: figure
     duration: 10.0
