@@ -105,3 +105,29 @@ def test_a_camera_that_cannot_open_is_a_one_line_error(tmp_path, capsys):
     assert code == 2
     err = capsys.readouterr().err
     assert "cannot open camera source" in err and "Traceback" not in err
+
+
+def test_the_monitor_preview_shows_the_camera_with_the_shot_zoom(tmp_path):
+    import httpx
+
+    from stargazer.session.monitor import MonitorServer
+    from stargazer.session.session import SessionConfig, build_session
+
+    src = _make_video(tmp_path / "camera.avi", 80)
+    cfg = SessionConfig(out=tmp_path / "take", scenario_name="smoke", video=False, overlay=False, timeline=False,
+                        progress=False, duration=7.0, size=SIZE, fps=10.0, camera=str(src))
+    mon = MonitorServer(port=0).start()
+    try:
+        session = build_session(cfg, monitor=mon)
+        session.run()
+        # the latest preview is the camera's picture (not a render), cropped by the tight zoom the
+        # smoke take's first utterance asks for: the red square is twice as wide as in the file
+        r = httpx.get(mon.url + "frame.jpg", timeout=5)
+        assert r.status_code == 200 and r.headers["content-type"] == "image/jpeg"
+        img = cv2.imdecode(np.frombuffer(r.content, np.uint8), cv2.IMREAD_COLOR)
+        assert (img.shape[1], img.shape[0]) == SIZE
+        # (the centre band only: the preview carries the monitor overlay, whose left-hand dot is red)
+        assert _red_width(img[SIZE[1] // 2 - 8: SIZE[1] // 2 + 8]) == pytest.approx(2 * 21, abs=4)
+        assert httpx.get(mon.url + "state", timeout=5).json()["frame_index"] > 10
+    finally:
+        mon.stop()
