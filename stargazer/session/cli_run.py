@@ -58,6 +58,19 @@ def _positive(text: str) -> float:
     return v
 
 
+def _sensor_setting(text: str) -> tuple[str, str]:
+    from ..sim.sensor import SensorModel
+
+    key, eq, value = text.partition("=")
+    if not eq or not key.strip():
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE such as latency_s=0.1, got '{text}'")
+    try:
+        SensorModel().replaced(**{key.strip(): value})
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return key.strip(), value
+
+
 def _udp_port(text: str) -> tuple[str, int | None]:
     streams = ("json", "kinect", "mediapipe", "speech")
     name, _, port = text.partition("=")
@@ -105,6 +118,8 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, tree_default: str 
     parser.add_argument("--planner", default="mpc", choices=["mpc", "baseline"],
                         help="our receding-horizon planner (default) or the paper's baseline")
     parser.add_argument("--seed", type=int, default=0, help="random seed of the simulated sensors (default 0)")
+    parser.add_argument("--detectors", metavar="FILE",
+                        help="YAML overriding cue detector parameters (see stargazer/cues/detectors.yaml)")
     parser.add_argument("--duration", type=_positive, help="stop after this many seconds")
     parser.add_argument("--watchdog", type=_positive, default=0.5, metavar="S",
                         help="stop the arm when cues, director or planner stall this long (default 0.5 s)")
@@ -117,6 +132,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--source", default="scenario", metavar="SOURCE",
                         help="cue source: scenario (default), udp, or log:PATH (a recorded session.mcap)")
     parser.add_argument("--udp-host", default="127.0.0.1", help="address the UDP inputs bind to (default 127.0.0.1)")
+    parser.add_argument("--sensor", action="append", default=[], metavar="KEY=VALUE", type=_sensor_setting,
+                        help="simulated sensor setting for a scenario, e.g. latency_s=0.1, jitter_m=0.01, "
+                             "frame_drop=0.05, occlusion=false (see SensorModel in stargazer/sim/sensor.py)")
     parser.add_argument("--udp-port", action="append", default=[], metavar="STREAM=PORT", type=_udp_port,
                         help="port of a UDP stream (json, kinect, mediapipe, speech; 0 = any free, off = disabled); "
                              "default: the prototype's ports")
@@ -138,7 +156,12 @@ def config_from_args(args, **overrides):
         robot_host=args.robot_host, yes=bool(args.yes),
         allow_no_realtime=bool(getattr(args, "ignore_realtime_kernel", False)),
         dynamics_factor=float(getattr(args, "dynamics_factor", 0.1)),
+        detectors=getattr(args, "detectors", None),
     )
+    if cfg.detectors is not None:  # check it now: a bad file is a located error before anything starts
+        from ..cues.params import DetectorParams
+
+        DetectorParams.load(cfg.detectors)
     camera = getattr(args, "camera", None)
     if camera is not None:
         cfg.camera = camera
@@ -216,6 +239,16 @@ def run(args) -> int:
         listening = ", ".join(f"{k} {args.udp_host}:{p}" for k, p in source.udp.ports.items())
         print(f"listening for sensors over UDP: {listening}", file=sys.stderr, flush=True)
     else:
-        source = open_source(args.source, args.scenario, seed=cfg.seed)
+        sensor = None
+        if args.sensor:
+            if args.source not in (None, "scenario"):
+                from ..errors import UserError
+
+                raise UserError("--sensor sets the simulated sensors of a scenario; it does not apply to "
+                                f"--source {args.source}")
+            from ..sim.sensor import SensorModel
+
+            sensor = SensorModel().replaced(**dict(args.sensor))
+        source = open_source(args.source, args.scenario, seed=cfg.seed, sensor=sensor)
     cfg.scenario_name = args.scenario if args.source in (None, "scenario") else getattr(source, "scenario", None)
     return execute(cfg, source)

@@ -92,6 +92,8 @@ class SessionConfig:
     #: a real camera for the video instead of the backend's render: a device index, a stream URL
     #: or a video file (OpenCV capture; zoom is a digital crop, eased over ``camera_zoom_time`` s)
     camera: str | int | None = None
+    #: a YAML file overriding ``stargazer/cues/detectors.yaml`` (only the parameters it names)
+    detectors: str | None = None
     camera_zoom_time: float = 0.6
 
 
@@ -611,6 +613,13 @@ class Session:
         except Exception:
             pass
 
+    def _sensor_model(self) -> dict | None:
+        """The simulated sensors' settings (a scenario source), for the log and metrics."""
+        model = getattr(getattr(self.source, "instructor", None), "sensor", None)
+        if model is None or not dataclasses.is_dataclass(model):
+            return None
+        return dataclasses.asdict(model)
+
     # ------------------------------------------------------------------ monitor controls
     def _controls(self, t: float) -> None:
         try:
@@ -663,7 +672,8 @@ class Session:
                                      "source": getattr(self.source, "name", "?"), "backend": cfg.backend,
                                      "planner": cfg.planner, "seed": cfg.seed, "started": started,
                                      "duration": None if math.isinf(duration) else duration,
-                                     "fps": cfg.fps if cfg.video else None, "size": list(cfg.size)})
+                                     "fps": cfg.fps if cfg.video else None, "size": list(cfg.size),
+                                     "detectors": cfg.detectors, "sensor": self._sensor_model()})
 
         self.outputs = outputs
         self.recorder = self.overlay_recorder = self.render_worker = None
@@ -846,7 +856,8 @@ class Session:
                 self._fault(t_end, "backend.close", err)
         extra = {
             "scenario": cfg.scenario_name, "tree": str(cfg.tree), "backend": cfg.backend, "planner_kind": cfg.planner,
-            "seed": cfg.seed, "video_frames": frames, "render_worker_peak_rss_mb": worker_rss,
+            "seed": cfg.seed, "detectors": cfg.detectors, "sensor": self._sensor_model(),
+            "video_frames": frames, "render_worker_peak_rss_mb": worker_rss,
             "fps": cfg.fps if cfg.video else None, "exceptions_caught": self.exceptions,
             "errors_by_stage": dict(self._err_counts), "dropped_joints": self._dropped_joints,
             "gate_blocked": self.gate.blocked, "smoother_rejected": getattr(self.smoother, "rejected", 0),
@@ -967,7 +978,7 @@ def build_session(cfg: SessionConfig, source=None, *, backend=None, planner=None
         except Exception as err:
             print(f"warning: speech intent model not preloaded ({type(err).__name__}: {err})", file=sys.stderr)
             intent = None
-        detector = CueDetector(intent_classifier=intent) if intent is not None else CueDetector()
+        detector = CueDetector(cfg.detectors, intent_classifier=intent)
     if planner is None:
         live = cfg.realtime or bool(getattr(source, "live", False)) or cfg.backend == "franka"
         planner = make_planner(cfg.planner, kin, realtime=live)

@@ -174,13 +174,14 @@ class LogSource:
         pass
 
 
-def open_source(spec: str | None, scenario: str | None, seed: int = 0, duration: float | None = None, **udp) -> CueSource:
+def open_source(spec: str | None, scenario: str | None, seed: int = 0, duration: float | None = None, sensor=None,
+                **udp) -> CueSource:
     """The source a ``--source`` argument names: ``scenario`` (default), ``udp``, ``log:PATH``."""
     spec = spec or "scenario"
     if spec == "scenario":
         if not scenario:
             raise UserError("a scenario is needed (--scenario NAME|FILE), or pick --source udp|log:PATH")
-        return ScenarioSource(scenario, seed=seed)
+        return ScenarioSource(scenario, seed=seed, sensor=sensor)
     if spec == "udp":
         return UdpSource(duration=duration, **udp)
     if spec.startswith("log:"):

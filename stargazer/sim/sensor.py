@@ -14,11 +14,16 @@ the same frames however often :meth:`SensorStream.until` is called.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..cues.state import JOINTS, InstructorState, Utterance
+
+
+#: SensorModel fields that are probabilities
+_PROBABILITIES = ("frame_drop", "joint_dropout", "landmark_miss")
 
 
 @dataclass(frozen=True)
@@ -45,6 +50,42 @@ class SensorModel:
     head_direction_noise_deg: float = 4.0
     #: end of an utterance -> its transcript arrives
     asr_latency_s: float = 0.45
+
+    def replaced(self, **values: str) -> "SensorModel":
+        """A copy with fields given as text (``latency_s="0.1"``, ``occlusion="false"``).
+
+        Raises ``ValueError`` naming the field for an unknown field or a value out of range::
+
+            SensorModel().replaced(latency_s="0.1", frame_drop="0.05")
+        """
+        from dataclasses import fields
+
+        from ..errors import did_you_mean
+
+        types = {f.name: f.type for f in fields(self)}
+        out = {}
+        for key, text in values.items():
+            if key not in types:
+                raise ValueError(f"unknown sensor setting '{key}'{did_you_mean(key, types)}; "
+                                 f"settings: {', '.join(types)}")
+            text = str(text).strip()
+            if types[key] in (bool, "bool"):
+                if text.lower() not in ("true", "false", "1", "0", "yes", "no", "on", "off"):
+                    raise ValueError(f"sensor setting '{key}' is true or false, got '{text}'")
+                out[key] = text.lower() in ("true", "1", "yes", "on")
+                continue
+            try:
+                v = float(text)
+            except ValueError:
+                raise ValueError(f"sensor setting '{key}' is a number, got '{text}'") from None
+            if not math.isfinite(v) or v < 0:
+                raise ValueError(f"sensor setting '{key}' must be a finite number >= 0, got '{text}'")
+            if key in _PROBABILITIES and v > 1:
+                raise ValueError(f"sensor setting '{key}' is a probability in [0, 1], got '{text}'")
+            if key == "rate_hz" and not 1 <= v <= 1000:
+                raise ValueError(f"sensor setting 'rate_hz' must be in [1, 1000] Hz, got '{text}'")
+            out[key] = v
+        return replace(self, **out)
 
     @classmethod
     def perfect(cls) -> "SensorModel":
