@@ -103,3 +103,54 @@ def test_connecting_to_nothing_is_a_backend_error():
 
     with pytest.raises(BackendError, match="cannot connect"):
         FrankyBackend("127.254.254.254", allow_no_realtime=True)
+
+
+def test_collision_thresholds_from_the_command_line_reach_the_arm(sim, tmp_path):
+    import argparse
+
+    from stargazer.session import cli_node, cli_run
+    from stargazer.session.session import make_backend
+
+    p = argparse.ArgumentParser()
+    cli_run.add_arguments(p)
+    args = p.parse_args(["--scenario", "smoke", "--out", str(tmp_path / "x"), "--backend", "franka",
+                         "--robot-host", sim.host, "--ignore-realtime-kernel", "--collision-torque", "30",
+                         "--collision-force", "10,11,12,13,14,15"])
+    arm = make_backend("franka", cli_run.config_from_args(args))  # connects and sets the collision behaviour
+    try:
+        assert arm.torque_thresholds.tolist() == [30.0] * 7
+        assert arm.force_thresholds.tolist() == [10.0, 11.0, 12.0, 13.0, 14.0, 15.0]
+    finally:
+        arm.close()
+    # without the flags: the backend's defaults; the robot node takes the same flags
+    from stargazer.robot.backend import DEFAULT_TORQUE_THRESHOLDS
+
+    plain = cli_run.config_from_args(p.parse_args(["--scenario", "smoke", "--out", str(tmp_path / "y")]))
+    assert plain.collision_torque == DEFAULT_TORQUE_THRESHOLDS == (20.0, 20.0, 18.0, 18.0, 16.0, 14.0, 12.0)
+    node = argparse.ArgumentParser()
+    cli_node.add_arguments(node)
+    nargs = node.parse_args(["robot", "--backend", "franka", "--robot-host", sim.host, "--collision-torque", "25",
+                             "--ignore-realtime-kernel"])
+    s = cli_run.franka_settings(nargs)
+    assert s["collision_torque"] == (25.0,) * 7 and s["allow_no_realtime"] is True
+
+
+def test_close_lets_go_of_the_connection_so_another_client_can_connect(sim):
+    import threading
+
+    from stargazer.robot.franky_backend import FrankyBackend
+
+    first = FrankyBackend(sim.host, allow_no_realtime=True)
+    first.close()
+    first.close()  # twice is fine
+    with pytest.raises(BackendError, match="closed"):
+        first.state()
+    got = {}
+    # libfranka serves one client: before close() released it, this connect blocked forever
+    t = threading.Thread(target=lambda: got.setdefault("arm", FrankyBackend(sim.host, allow_no_realtime=True)),
+                         daemon=True)
+    t.start()
+    t.join(20)
+    assert not t.is_alive() and "arm" in got
+    assert np.all(np.isfinite(got["arm"].state().q))
+    got["arm"].close()

@@ -63,3 +63,14 @@ def test_a_malformed_detectors_file_is_located_and_nothing_runs(tmp_path, capsys
     err = capsys.readouterr().err
     assert f"{det}:2:3: unknown parameter 'pointing.treshold' (did you mean 'threshold'?)" in err
     assert "Traceback" not in err and not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("flag, value, message", [
+    ("--collision-torque", "1,2", "expected one number or 7 comma-separated numbers (Nm per joint), got 2"),
+    ("--collision-torque", "0", "collision thresholds must be in (0, 100]"),
+    ("--collision-force", "x", "expected one number or 6 comma-separated numbers"),
+])
+def test_bad_collision_thresholds_exit_2(tmp_path, capsys, flag, value, message):
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "--scenario", "smoke", "--out", str(tmp_path / "x"), flag, value])
+    assert exc.value.code == 2 and message in capsys.readouterr().err

@@ -46,3 +46,9 @@ class Backend(Protocol):
     def set_instructor(self, state) -> None: ...
 
     def stop(self) -> None: ...
+
+
+#: Franka's default collision thresholds are high; camera work wants a sensitive arm
+#: (:class:`~stargazer.robot.franky_backend.FrankyBackend`; ``--collision-torque/--collision-force``)
+DEFAULT_TORQUE_THRESHOLDS = (20.0, 20.0, 18.0, 18.0, 16.0, 14.0, 12.0)  # Nm
+DEFAULT_FORCE_THRESHOLDS = (20.0, 20.0, 20.0, 25.0, 25.0, 25.0)  # N, Nm

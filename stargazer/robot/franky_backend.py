@@ -42,14 +42,11 @@ from typing import Callable
 
 import numpy as np
 
-from .backend import BackendError, JointState
+from .backend import DEFAULT_FORCE_THRESHOLDS, DEFAULT_TORQUE_THRESHOLDS, BackendError, JointState
 from .kinematics import Limits, default_kinematics
 from .limits_check import SafetyGate
 from .smoother import CAMERA_SCALE, SafetyScale
 
-#: Franka's default collision thresholds are high; camera work wants a sensitive arm
-DEFAULT_TORQUE_THRESHOLDS = (20.0, 20.0, 18.0, 18.0, 16.0, 14.0, 12.0)  # Nm
-DEFAULT_FORCE_THRESHOLDS = (20.0, 20.0, 20.0, 25.0, 25.0, 25.0)  # N, Nm
 
 
 def _ask(prompt: str) -> bool:
@@ -237,6 +234,8 @@ class FrankyBackend:
         self._move_async(q, dq)
 
     def state(self) -> JointState:
+        if self.robot is None:
+            raise BackendError("the Franka connection is closed")
         try:
             st = self.robot.state  # one read: time, positions and velocities of the same cycle
             return JointState(float(st.time.to_sec()), np.array(st.q, float), np.array(st.dq, float))
@@ -257,6 +256,8 @@ class FrankyBackend:
         sent (Ruckig, our limits), then franky's ``TorqueStopMotion`` ends the controller.
         Waypoints: franky's ``JointStopMotion``.
         """
+        if self.robot is None:  # closed
+            return
         if self._running.is_set() and self._last_sample is not None:
             from .smoother import NO_SCALE, JointSmoother
 
@@ -289,6 +290,8 @@ class FrankyBackend:
 
     def recover(self) -> bool:
         """franky's automatic error recovery (after a reflex); True when the arm is ready again."""
+        if self.robot is None:
+            raise BackendError("the Franka connection is closed")
         self._halt_feeder()
         try:
             ok = bool(self.robot.recover_from_errors())
@@ -299,7 +302,15 @@ class FrankyBackend:
         return ok
 
     def close(self) -> None:
+        """Stop, then let go of the connection (libfranka serves one client: another may connect)."""
+        if self.robot is None:
+            return
         self.stop()
+        robot, self.robot = self.robot, None
+        del robot
+        import gc
+
+        gc.collect()
 
     def __enter__(self) -> "FrankyBackend":
         return self
@@ -314,6 +325,8 @@ class FrankyBackend:
 
     # -- internals -----------------------------------------------------------------------
     def _check_errors(self) -> None:
+        if self.robot is None:
+            raise BackendError("the Franka connection is closed")
         if self._error is not None:
             raise BackendError(f"the Franka reported an error: {self._error}")
         try:

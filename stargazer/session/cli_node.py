@@ -28,7 +28,7 @@ def _endpoint(text: str) -> str:
     return text
 
 
-from .cli_run import _positive  # noqa: E402  (one parser for positive numbers)
+from .cli_run import _positive, add_franka_arguments, franka_settings  # noqa: E402  (shared parsers)
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -71,8 +71,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     r = sub.add_parser("robot", help="1 kHz smoother + safety gate + backend toward the latest 'plan'")
     r.add_argument("--backend", default="pybullet", choices=["pybullet", "franka"])
-    r.add_argument("--robot-host", help="Franka controller address (with --backend franka)")
-    r.add_argument("--yes", action="store_true", help="skip the confirmation before moving a real robot")
+    add_franka_arguments(r)
     r.add_argument("--plan-timeout", type=_positive, default=0.5, metavar="S",
                    help="brake to a stop when no plan arrives for this long (default 0.5 s)")
     r.add_argument("--resume-after", type=_positive, default=0.2, metavar="S",
@@ -107,7 +106,7 @@ def run(args) -> int:
         from ..robot.kinematics import default_kinematics
         from .session import SessionConfig, make_backend
 
-        cfg = SessionConfig(backend=args.backend, video=False, robot_host=args.robot_host, yes=bool(args.yes))
+        cfg = SessionConfig(backend=args.backend, video=False, **franka_settings(args))
         backend = make_backend(args.backend, cfg)
     if role == "sensors":
         from .sources import ScenarioSource, UdpSource

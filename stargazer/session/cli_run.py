@@ -87,6 +87,51 @@ def _udp_port(text: str) -> tuple[str, int | None]:
     return name, value
 
 
+def _thresholds(n: int, what: str):
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            vals = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected one number or {n} comma-separated numbers ({what}), "
+                                             f"got '{text}'") from None
+        if len(vals) not in (1, n):
+            raise argparse.ArgumentTypeError(f"expected one number or {n} comma-separated numbers ({what}), "
+                                             f"got {len(vals)}")
+        if not all(0 < v <= 100 for v in vals):
+            raise argparse.ArgumentTypeError(f"collision thresholds must be in (0, 100] ({what}), got '{text}'")
+        return vals * n if len(vals) == 1 else vals
+    return parse
+
+
+def add_franka_arguments(parser: argparse.ArgumentParser) -> None:
+    """The real arm's settings (``--backend franka``), for run/demo/replay and the robot node."""
+    from ..robot.backend import DEFAULT_FORCE_THRESHOLDS, DEFAULT_TORQUE_THRESHOLDS
+
+    parser.add_argument("--robot-host", help="Franka controller address (with --backend franka)")
+    parser.add_argument("--yes", action="store_true", help="skip the confirmation before moving a real robot")
+    parser.add_argument("--ignore-realtime-kernel", action="store_true",
+                        help="let libfranka run without a real-time kernel (franky-sim, testing only)")
+    parser.add_argument("--dynamics-factor", type=_positive, default=0.1,
+                        help="speed fraction of the Franka's slow start-up move (default 0.1)")
+    parser.add_argument("--collision-torque", type=_thresholds(7, "Nm per joint"), metavar="NM[,NM...]",
+                        default=DEFAULT_TORQUE_THRESHOLDS,
+                        help="Franka joint torque collision thresholds, one for all or 7 (default "
+                             + ",".join(f"{v:g}" for v in DEFAULT_TORQUE_THRESHOLDS) + ")")
+    parser.add_argument("--collision-force", type=_thresholds(6, "N and Nm, x y z then about x y z"),
+                        metavar="N[,N...]", default=DEFAULT_FORCE_THRESHOLDS,
+                        help="Franka Cartesian force/torque collision thresholds, one for all or 6 (default "
+                             + ",".join(f"{v:g}" for v in DEFAULT_FORCE_THRESHOLDS) + ")")
+
+
+def franka_settings(args) -> dict:
+    """SessionConfig fields from :func:`add_franka_arguments`."""
+    return {"robot_host": getattr(args, "robot_host", None), "yes": bool(getattr(args, "yes", False)),
+            "allow_no_realtime": bool(getattr(args, "ignore_realtime_kernel", False)),
+            "dynamics_factor": float(getattr(args, "dynamics_factor", 0.1)),
+            "collision_torque": tuple(getattr(args, "collision_torque", None) or ()) or None,
+            "collision_force": tuple(getattr(args, "collision_force", None) or ()) or None}
+
+
 def add_session_arguments(parser: argparse.ArgumentParser, *, tree_default: str | None = DEFAULT_TREE,
                           out_default: str | None = None) -> None:
     """Arguments shared by run, demo and replay."""
@@ -94,12 +139,7 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, tree_default: str 
     parser.add_argument("--out", default=out_default, required=out_default is None, metavar="DIR",
                         help="output directory" + (f" (default {out_default})" if out_default else ""))
     parser.add_argument("--backend", default="pybullet", choices=["pybullet", "franka"], help="robot backend")
-    parser.add_argument("--robot-host", help="Franka controller address (with --backend franka)")
-    parser.add_argument("--yes", action="store_true", help="skip the confirmation before moving a real robot")
-    parser.add_argument("--ignore-realtime-kernel", action="store_true",
-                        help="let libfranka run without a real-time kernel (franky-sim, testing only)")
-    parser.add_argument("--dynamics-factor", type=_positive, default=0.1,
-                        help="speed fraction of the Franka's slow start-up move (default 0.1)")
+    add_franka_arguments(parser)
     pace = parser.add_mutually_exclusive_group()
     pace.add_argument("--realtime", action="store_true",
                       help="pace the session to the wall clock (default with --monitor or --source udp)")
@@ -153,10 +193,7 @@ def config_from_args(args, **overrides):
         seed=int(args.seed), planner=args.planner, duration=args.duration,
         watchdog=WatchdogConfig(cues=args.watchdog, director=args.watchdog, planner=args.watchdog),
         timeline=bool(args.timeline), progress=not args.quiet, monitor_port=args.monitor,
-        robot_host=args.robot_host, yes=bool(args.yes),
-        allow_no_realtime=bool(getattr(args, "ignore_realtime_kernel", False)),
-        dynamics_factor=float(getattr(args, "dynamics_factor", 0.1)),
-        detectors=getattr(args, "detectors", None),
+        detectors=getattr(args, "detectors", None), **franka_settings(args),
     )
     if cfg.detectors is not None:  # check it now: a bad file is a located error before anything starts
         from ..cues.params import DetectorParams

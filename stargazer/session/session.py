@@ -84,6 +84,9 @@ class SessionConfig:
     allow_no_realtime: bool = False
     #: fraction of the arm's dynamics the Franka's own start-up move may use
     dynamics_factor: float = 0.1
+    #: Franka collision thresholds (7 joint torques in Nm, 6 Cartesian force/torque values); None = the backend's defaults
+    collision_torque: tuple[float, ...] | None = None
+    collision_force: tuple[float, ...] | None = None
     #: log every 1 kHz command sample (batched per planner period)
     log_commands: bool = True
     #: render video in a second process (default: yes for the PyBullet backend)
@@ -915,8 +918,13 @@ def make_backend(name: str, cfg: SessionConfig):
             raise UserError(f"the franka backend is not available in this build ({err})") from None
         if not cfg.robot_host:
             raise UserError("--backend franka needs --robot-host HOST")
+        extra = {}
+        if cfg.collision_torque is not None:
+            extra["torque_thresholds"] = tuple(cfg.collision_torque)
+        if cfg.collision_force is not None:
+            extra["force_thresholds"] = tuple(cfg.collision_force)
         return FrankyBackend(cfg.robot_host, yes=cfg.yes, allow_no_realtime=cfg.allow_no_realtime,
-                             dynamics_factor=cfg.dynamics_factor)
+                             dynamics_factor=cfg.dynamics_factor, **extra)
     raise UserError(f"unknown backend '{name}' (use pybullet or franka)")
 
 
