@@ -229,3 +229,42 @@ def test_params_override_and_located_errors(tmp_path):
     assert f"{p}:1:1: unknown section 'pointng' (did you mean 'pointing'?)" in msg
     assert f"{p}:4:14: 'pointing.on_frames' must be a whole number >= 1" in msg
     assert f"{p}:5:3: unknown parameter 'pointing.treshold' (did you mean 'threshold'?)" in msg
+
+
+def _sweep_run(motion, firm, gap=None, dt=1 / 30):
+    """Drive a Sweep: the right hand points along -x at (1.2, 0, 0.05), holds 1 s, then moves with
+    ``motion(s)`` (m, in the ground plane, s = seconds since the motion began); ``firm(s)`` says
+    whether the classifier calls the hand pointing on that frame; ``gap`` = (t0, t1) without a tip."""
+    from stargazer.cues.detect_pointing import Sweep
+
+    sw = Sweep(window_s=0.5, min_speed=0.15, min_straightness=0.8, release_speed=0.07, release_s=0.3)
+    rng = np.random.default_rng(0)
+    start = np.array([1.2, 0.0, 0.05])
+    on = []
+    for k in range(int(2.0 / dt)):
+        t = k * dt
+        s = max(t - 1.0, 0.0)
+        tip = start + np.array([*motion(s), 0.0]) + rng.normal(0, 0.002, 3)
+        wrist = tip + np.array([0.12, 0.0, 0.02])
+        if gap and gap[0] <= t < gap[1]:
+            tip = wrist = None
+        if sw.update(t, "right", True, tip, wrist, can_start=bool(firm(s)) if s > 0 else True):
+            on.append(t)
+    return on
+
+
+def test_a_sweep_across_is_called_after_its_confirmation_time():
+    on = _sweep_run(lambda s: (0.0, 0.3 * s), firm=lambda s: True)  # 0.3 m/s across the finger
+    assert on and 1.2 <= on[0] <= 1.6
+
+
+def test_pulling_back_out_of_a_point_is_not_a_sweep():
+    # the hand leaves fast and sideways, keeping the pointing pose for 4 frames, then dropping it
+    # (without the 0.2 s confirmation this is called a sweep at 1.1 s)
+    on = _sweep_run(lambda s: (0.48 * s, 0.8 * s), firm=lambda s: s < 0.15)
+    assert on == []
+
+
+def test_a_fingertip_dropout_while_holding_the_point_does_not_lose_the_sweep():
+    on = _sweep_run(lambda s: (0.0, 0.3 * s), firm=lambda s: True, gap=(0.85, 1.02))
+    assert on and on[0] <= 1.5

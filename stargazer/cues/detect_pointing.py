@@ -104,7 +104,8 @@ class Sweep:
     """A pointing fingertip moving fast and straight in the ground plane (truck cue)."""
 
     def __init__(self, window_s: float, min_speed: float, min_straightness: float, release_speed: float,
-                 release_s: float, settle_s: float = 0.35, max_along: float = 0.7, max_vertical: float = 0.5):
+                 release_s: float, settle_s: float = 0.35, max_along: float = 0.7, max_vertical: float = 0.5,
+                 confirm_s: float = 0.2, confirm_fraction: float = 0.8):
         self.window_s, self.min_speed, self.min_straightness = window_s, min_speed, min_straightness
         #: the hand must have pointed this long (its approach is not a sweep)
         self.settle_s = settle_s
@@ -113,6 +114,13 @@ class Sweep:
         self.max_along = max_along
         #: vertical / horizontal displacement above this is not a horizontal sweep
         self.max_vertical = max_vertical
+        #: a sweep is only called once its motion has lasted ``confirm_s`` with the classifier calling
+        #: the hand firmly pointing on at least ``confirm_fraction`` of those frames (the newest one
+        #: included): a hand pulling back out of a point keeps the pose for 2-4 frames, then drops it
+        self.confirm_s, self.confirm_fraction = confirm_s, confirm_fraction
+        #: a fingertip missing this long (s) while the hand points ends the trace; shorter gaps are held
+        self.max_gap_s = 0.3
+        self._pending: dict[str, list | None] = {s: None for s in SIDES}
         self._since: dict[str, float | None] = {s: None for s in SIDES}
         #: finger direction locked when the pointing hand first held still: only a held point
         #: can start a sweep, so reaching in is never one
@@ -127,9 +135,12 @@ class Sweep:
     def update(self, t: float, side: str, pointing: bool, tip: np.ndarray | None,
                wrist: np.ndarray | None = None, can_start: bool = True) -> bool:
         tr = self._trace[side]
+        if pointing and tip is None and tr and t - tr[-1][0] <= self.max_gap_s:
+            return self.active[side]  # the fingertip dropped out for a moment: keep the held point
         if not pointing or tip is None:
             tr.clear()
             self.active[side] = False
+            self._pending[side] = None
             self._since[side] = None
             self._settled[side] = None
             self.speed[side], self.direction[side] = 0.0, None
@@ -168,13 +179,24 @@ class Sweep:
             return self.active[side]
         if not self.active[side]:
             finger = self._settled[side]
-            ok = can_start and finger is not None and speed >= self.min_speed and straight >= self.min_straightness
+            moving = finger is not None and speed >= self.min_speed and straight >= self.min_straightness
             netn = float(np.linalg.norm(net))
-            if ok and netn > 1e-6:
+            if moving and netn > 1e-6:
                 dz = abs(float(P3[idx[-1], 2] - P3[idx[0], 2]))
-                ok = dz <= self.max_vertical * netn and abs(float(np.dot(finger, net / netn))) <= self.max_along
-            if ok:
-                self.active[side], self._slow_since[side] = True, None
+                moving = dz <= self.max_vertical * netn and abs(float(np.dot(finger, net / netn))) <= self.max_along
+            pending = self._pending[side]
+            if not moving:
+                self._pending[side] = None
+            elif pending is None:
+                if can_start:  # the motion starts on a frame the classifier calls pointing
+                    self._pending[side] = [t, 1, 1]  # onset, frames, firm frames
+            else:
+                pending[1] += 1
+                pending[2] += bool(can_start)
+            pending = self._pending[side]
+            if (pending is not None and can_start and t - pending[0] >= self.confirm_s - 1e-9
+                    and pending[2] >= self.confirm_fraction * pending[1]):
+                self.active[side], self._slow_since[side], self._pending[side] = True, None, None
         else:
             if speed < self.release_speed:
                 if self._slow_since[side] is None:

@@ -45,7 +45,7 @@ class CueDetector:
         self.raise_hand = RaiseHand(p.raise_hand.margin, p.raise_hand.release_margin, p.raise_hand.min_frames)
         self.sweep = Sweep(p.sweep.window_s, p.sweep.min_speed, p.sweep.min_straightness,
                            p.sweep.release_speed, p.sweep.release_s, p.sweep.settle_s, p.sweep.max_along,
-                           p.sweep.max_vertical)
+                           p.sweep.max_vertical, p.sweep.confirm_s, p.sweep.confirm_fraction)
         self.hidden = HiddenHand(p.hidden.behind, p.hidden.missing_s, p.hidden.near_plane,
                                  p.hidden.debounce_s, p.hidden.min_on_s)
         self.facing = Facing(p.facing.angle_deg, p.facing.release_deg, p.facing.debounce_s, p.facing.camera)

@@ -35,6 +35,8 @@ sweep:
   settle_s: 0.35           # the hand must point this long first (its approach is no sweep)
   max_along: 0.7           # |cos| trace vs finger direction above this = reaching in/out, no sweep
   max_vertical: 0.5        # vertical / horizontal displacement above this = not horizontal
+  confirm_s: 0.2           # the motion must last this long, the hand still pointing (a pull-back drops the pose)
+  confirm_fraction: 0.8    # ... on at least this fraction of those frames, the newest one included
 
 hidden:
   behind: 0.04             # hand this far behind the chest plane

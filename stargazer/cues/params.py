@@ -25,7 +25,8 @@ DEFAULTS_PATH = Path(__file__).resolve().parent / "detectors.yaml"
 #: keys whose values are integers >= 1
 _INTS = {("pointing", "on_frames"), ("pointing", "off_frames"), ("raise_hand", "min_frames")}
 #: keys whose values are fractions in [0, 1]
-_FRACTIONS = {("pointing", "threshold"), ("pointing", "release_threshold"), ("sweep", "min_straightness")}
+_FRACTIONS = {("pointing", "threshold"), ("pointing", "release_threshold"), ("sweep", "min_straightness"),
+              ("sweep", "confirm_fraction")}
 #: keys that are [x, y, z]
 _POINTS = {("facing", "camera")}
 #: keys that may be negative
