@@ -64,6 +64,10 @@ def test_end_to_end_take_writes_every_output(tmp_path):
     assert {"action", "object"} <= set(m["kinds"])
     act = m["kinds"]["action"]
     assert 0 <= act["framing_error_p50"] <= act["framing_error_p95"] <= 1.0
+    # a simulated take is also scored against the true hands: close to the sensed score, not equal
+    assert 0 < act["framing_error_truth_p50"] <= act["framing_error_truth_p95"] <= 1.0
+    assert act["framing_error_truth_p50"] != act["framing_error_p50"]
+    assert 0.5 < act["framing_error_truth_p50"] / act["framing_error_p50"] < 2.0
     assert sum(s["time_s"] for s in m["shots"].values()) == pytest.approx(duration, abs=0.01)
     kinds = [tr["to_kind"] for tr in m["transitions"]]
     assert kinds[-2:] == ["object", "action"]  # the smoke script points at ~6 s and stops at ~8.8 s

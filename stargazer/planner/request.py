@@ -68,6 +68,8 @@ class CameraRequest:
     #: velocity; a time constant (s) = the velocity decays, so the subject is predicted at most
     #: that far ahead along it (0 = no prediction)
     prediction_tau: float | None = None
+    #: what ``subject`` was located from (``point:hands_mid``, ``prop:mug``, ``fixed``), for scoring
+    subject_source: str | None = None
     #: diameter of what must fit in the frame (m)
     subject_size: float = 0.3
     #: fraction of the frame width ``subject_size`` should span; ignored when ``distance`` is set

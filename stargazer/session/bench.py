@@ -117,8 +117,10 @@ def run(args) -> int:
               f"{'>= ' + format(target, 'g') if target else '':>8s}{_rss(m):>13.0f}")
 
     # ---- score table
-    print("\nScores per scenario (ours | baseline)")
-    head = (f"{'scenario':12s}{'planner':>9s}{'agree':>8s}{'action fe p50':>15s}{'p95':>8s}{'violations':>11s}"
+    print("\nScores per scenario (ours | baseline); action fe = framing error of the action shot against the "
+          "sensed hands (what the planner frames), true = against the simulated instructor's real hands")
+    head = (f"{'scenario':12s}{'planner':>9s}{'agree':>8s}{'action fe p50':>15s}{'p95':>8s}{'true p50':>10s}"
+            f"{'violations':>11s}"
             f"{'recov.':>7s}{'solve p50':>10s}{'p99 ms':>8s}{'fails':>7s}{'x real':>8s}")
     print(head + "\n" + "-" * len(head))
     ok = True
@@ -133,7 +135,8 @@ def run(args) -> int:
             viol = sum(m["limits"].values())
             p = m["planner"]
             print(f"{name:12s}{planner:>9s}{_f(m.get('agreement')):>8s}{_f(act.get('framing_error_p50'), '{:.2%}'):>15s}"
-                  f"{_f(act.get('framing_error_p95'), '{:.1%}'):>8s}{viol:>11d}{m['recoveries']:>7d}"
+                  f"{_f(act.get('framing_error_p95'), '{:.1%}'):>8s}{_f(act.get('framing_error_truth_p50'), '{:.2%}'):>10s}"
+                  f"{viol:>11d}{m['recoveries']:>7d}"
                   f"{_f(p.get('solve_ms_p50'), '{:.1f}'):>10s}{_f(p.get('solve_ms_p99'), '{:.1f}'):>8s}"
                   f"{p.get('failures', 0):>7d}{m['realtime_factor']:>8.2f}")
             if planner == "mpc":

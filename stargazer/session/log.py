@@ -57,6 +57,7 @@ TOPICS: dict[str, dict] = {
     "/planner": _obj("stargazer.PlannerStep", {"status": {"type": "string"}, "solve_ms": _NUM,
                                               "framing_error": {"type": ["number", "null"]},
                                               "framing_error_actual": {"type": ["number", "null"]},
+                                              "framing_error_truth": {"type": ["number", "null"]},
                                               "q": _VEC, "dq": _VEC, "camera_position": _VEC,
                                               "cost": {"type": ["number", "null"]}, "shot": {"type": ["string", "null"]}}),
     "/robot/command": _obj("stargazer.JointCommandBatch", {"q": _MAT, "dq": _MAT, "dt": _NUM}),

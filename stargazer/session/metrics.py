@@ -11,7 +11,10 @@ another machine is scored the same way::
 What is measured:
 
 * ``shots`` / ``kinds``: time each shot (shot kind) was active and the framing error of the
-  *actual* camera pose (``/planner`` ``framing_error_actual``), p50/p95, fraction of width;
+  *actual* camera pose (``/planner`` ``framing_error_actual``), p50/p95, fraction of width,
+  against the sensed subject the planner framed; in a simulated take also
+  ``framing_error_truth_p50/p95``, against where the subject really was (sensor noise and
+  latency included: what the viewer sees);
 * ``transitions``: every shot change with the cue that caused it, ``latency_s`` from that
   cue's rising edge in ``/cues`` to the change, and ``settle_s`` from the change to the first
   framing error within ``settle_tolerance``;
@@ -114,17 +117,21 @@ def compute_metrics(
     per_kind: dict[str, dict] = {}
     for t0, t1, rec in intervals:
         for key, table in ((rec.get("shot", "?"), per_shot), (rec.get("kind", "?"), per_kind)):
-            e = table.setdefault(key, {"time_s": 0.0, "_err": []})
+            e = table.setdefault(key, {"time_s": 0.0, "_err": [], "_truth": []})
             e["time_s"] += t1 - t0
             i0, i1 = bisect.bisect_left(ptimes, t0 - 1e-9), bisect.bisect_left(ptimes, t1 - 1e-9)
             e["_err"].extend(planner[i].get("framing_error_actual") for i in range(i0, i1))
+            e["_truth"].extend(planner[i].get("framing_error_truth") for i in range(i0, i1))
     for table in (per_shot, per_kind):
         for e in table.values():
-            errs = e.pop("_err")
+            errs, truth = e.pop("_err"), e.pop("_truth")
             e["time_s"] = round(e["time_s"], 4)
             e["framing_error_p50"] = _pct(errs, 50)
             e["framing_error_p95"] = _pct(errs, 95)
             e["samples"] = sum(1 for x in errs if x is not None)
+            if any(x is not None for x in truth):  # a simulated take: against the true subject too
+                e["framing_error_truth_p50"] = _pct(truth, 50)
+                e["framing_error_truth_p95"] = _pct(truth, 95)
 
     # transitions
     edges = _rising_edges(cues)

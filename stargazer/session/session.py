@@ -382,22 +382,25 @@ class Session:
             q_meas, dq_meas = cur.q, cur.dq
         T = self.kin.camera_pose(q_meas)
         self._camera_pos = T[:3, 3].copy()
-        err_actual = None
+        err_actual = err_truth = None
         if req is not None:
             from ..planner.framing import framing_error
 
             err_actual = framing_error(T, req)
+            err_truth = self._truth_error(t, T, req)
         rec = {
             "t": t, "status": status, "solve_ms": round(solve_ms, 4),
             "framing_error": None if res is None or not math.isfinite(res.framing_error) else round(float(res.framing_error), 6),
             "framing_error_actual": None if err_actual is None else round(float(err_actual), 6),
+            "framing_error_truth": None if err_truth is None else round(float(err_truth), 6),
             "q": None if res is None else np.round(res.q, 6).tolist(),
             "dq": None if res is None else np.round(res.dq, 6).tolist(),
             "camera_position": np.round(T[:3, 3], 5).tolist(),
             "cost": None if res is None or not math.isfinite(res.cost) else float(res.cost),
             "shot": None if self._dout is None else self._dout.shot,
         }
-        self._emit("/planner", rec, keep={k: rec[k] for k in ("t", "status", "solve_ms", "framing_error_actual", "shot")})
+        self._emit("/planner", rec, keep={k: rec[k] for k in ("t", "status", "solve_ms", "framing_error_actual",
+                                                              "framing_error_truth", "shot")})
         self._emit("/robot/state", {"t": t, "q": np.round(q_meas, 6).tolist(), "dq": np.round(dq_meas, 6).tolist()})
         self._flush_batch()
         self._batch_t = t + DT
@@ -615,6 +618,21 @@ class Session:
             self._publish("tree", self.director.tree_structure())
         except Exception:
             pass
+
+    def _truth_error(self, t: float, camera_T, req) -> float | None:
+        """Framing error against where the subject really is (simulated takes), else None."""
+        truth_of = getattr(self.source, "truth", None)
+        if truth_of is None:
+            return None
+        try:
+            from ..planner.framing import framing_error
+            from .truth import true_subject
+
+            p = true_subject(req, self._cues, truth_of(t))
+            return None if p is None else framing_error(camera_T, req, subject=p)
+        except Exception as err:  # scoring never stops the take
+            self._fault(t, "truth", err)
+            return None
 
     def _sensor_model(self) -> dict | None:
         """The simulated sensors' settings (a scenario source), for the log and metrics."""

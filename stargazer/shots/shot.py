@@ -369,6 +369,7 @@ class Shot:
             subject=subject,
             subject_velocity=velocity,
             prediction_tau=self.subject.predict,
+            subject_source=source,
             subject_size=float(size),
             frame_fraction=float(fraction),
             distance=float(distance),
