@@ -66,6 +66,17 @@ def mirror(X: np.ndarray) -> np.ndarray:
     return X
 
 
+def _bend_triples():
+    a, b, c = [], [], []
+    for chain in FINGERS:
+        for x, y, z in zip(chain[:-2], chain[1:-1], chain[2:]):
+            a.append(x), b.append(y), c.append(z)
+    return a, b, c
+
+
+_BEND_A, _BEND_B, _BEND_C = _bend_triples()
+
+
 def features(Xn: np.ndarray) -> np.ndarray:
     """(N, 21, 2) *normalised* landmarks -> (N, N_FEATURES) network inputs.
 
@@ -79,15 +90,12 @@ def features(Xn: np.ndarray) -> np.ndarray:
     n = len(Xn)
     palm = np.linalg.norm(Xn[:, 9] - Xn[:, 0], axis=1)
     palm = np.where(palm > 1e-6, palm, 1e-6)[:, None]
-    bends = []
-    for chain in FINGERS:
-        for a, b, c in zip(chain[:-2], chain[1:-1], chain[2:]):
-            u = Xn[:, b] - Xn[:, a]
-            v = Xn[:, c] - Xn[:, b]
-            nu = np.linalg.norm(u, axis=1)
-            nv = np.linalg.norm(v, axis=1)
-            bends.append((u * v).sum(axis=1) / np.maximum(nu * nv, 1e-9))
-    bends = np.stack(bends, axis=1)                                   # (n, 15)
+    # the bend at every finger joint at once (15 triples a-b-c, in FINGERS order)
+    u = Xn[:, _BEND_B] - Xn[:, _BEND_A]
+    v = Xn[:, _BEND_C] - Xn[:, _BEND_B]
+    nu = np.sqrt((u * u).sum(axis=2))
+    nv = np.sqrt((v * v).sum(axis=2))
+    bends = (u * v).sum(axis=2) / np.maximum(nu * nv, 1e-9)          # (n, 15)
     tips = Xn[:, TIPS]                                                # (n, 5, 2)
     tip_wrist = np.linalg.norm(tips - Xn[:, :1], axis=2) / palm       # (n, 5)
     mcps = Xn[:, [2, 5, 9, 13, 17]]

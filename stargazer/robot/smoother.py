@@ -187,13 +187,23 @@ class Reference:
         if s < self._blend and s < self._xend:
             # the plan and its start correction in one product: [B(h) B(s)] @ [c_i; b]
             i = max(bisect.bisect_right(self._xs, s) - 1, 0)
-            r = np.hstack([_basis(s - self._xs[i]), _basis(s)]) @ self._cb[i]
+            r = _basis2(s - self._xs[i], s) @ self._cb[i]
             return r[0], r[1], r[2]
         q, dq, ddq = self._plan(s)
         if s < self._blend:
             e, de, dde = self._poly(self._b, s)
             q, dq, ddq = q + e, dq + de, ddq + dde
         return q, dq, ddq
+
+
+def _basis2(h: float, s: float) -> np.ndarray:
+    """``[_basis(h) _basis(s)]`` (3, 12), built in one go (the 1 kHz path)."""
+    h2, s2 = h * h, s * s
+    h3, s3 = h2 * h, s2 * s
+    h4, s4 = h3 * h, s3 * s
+    return np.array([[1.0, h, h2, h3, h4, h4 * h, 1.0, s, s2, s3, s4, s4 * s],
+                     [0.0, 1.0, 2 * h, 3 * h2, 4 * h3, 5 * h4, 0.0, 1.0, 2 * s, 3 * s2, 4 * s3, 5 * s4],
+                     [0.0, 0.0, 2.0, 6 * h, 12 * h2, 20 * h3, 0.0, 0.0, 2.0, 6 * s, 12 * s2, 20 * s3]])
 
 
 def _basis(h: float) -> np.ndarray:
@@ -296,6 +306,9 @@ class JointSmoother:
         # np.minimum/np.maximum: the same as np.clip, without its Python overhead (1 kHz path)
         q = np.minimum(np.maximum(q, lim.lower), lim.upper)
         dq = np.minimum(np.maximum(dq, -lim.velocity), lim.velocity)
+        lo, hi = self._free_range()
+        if (q >= lo).all() and (q <= hi).all():
+            return q, dq  # far enough from both ends that braking from full speed fits: no cap
         # braking from (q, dq) must fit in the range: v^2/(2a) + v*a/(2j) <= room
         room = np.where(dq > 0, lim.upper - q, q - lim.lower)
         dq = np.sign(dq) * np.minimum(np.abs(dq), self._max_speed_with_room(np.maximum(room, 0.0)))
@@ -392,6 +405,17 @@ class JointSmoother:
         return self.output()
 
     # -- internals -----------------------------------------------------------------------
+    def _free_range(self) -> tuple[np.ndarray, np.ndarray]:
+        """Positions from which braking from full speed fits in the range (so _clamp caps nothing)."""
+        fr = getattr(self, "_free", None)
+        if fr is None or fr[0] is not self.limits:
+            self._max_speed_with_room(np.zeros(self.n))  # fills the constants
+            _, b, bb, c4, scale = self._brake_consts
+            v = self.limits.velocity
+            room = ((v / scale + b) ** 2 - bb) / c4 * (1 + 1e-9) + 1e-12  # _max_speed_with_room(room) >= v
+            fr = self._free = (self.limits, self.limits.lower + room, self.limits.upper - room)
+        return fr[1], fr[2]
+
     def _max_speed_with_room(self, room: np.ndarray) -> np.ndarray:
         """Largest speed from which a stop (zero acceleration at start) fits in ``room``."""
         consts = getattr(self, "_brake_consts", None)
