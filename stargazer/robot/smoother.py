@@ -142,11 +142,9 @@ class Reference:
         starts = x[:-1]
         # Taylor coefficients per interval: c[i, m] = spl^(m)(x_i) / m!
         self._c = np.stack([spl(starts, m) / math.factorial(m) for m in range(6)], axis=1)
-        self._x = starts
         self._xs = [float(v) for v in starts]  # interval starts, for bisect
         self._xend = float(x[-1])
         self._end = y[-1].copy()
-        self._m = np.arange(6, dtype=float)
         self.t0 = float(t0)
         # correction e(s) = sum b_m s^m: (q0, dq0, ddq0) - plan at s = 0, down to zero at s = blend
         T = 1e-6 if blend is None else max(float(blend), 1e-6)
@@ -196,24 +194,25 @@ class Reference:
         return q, dq, ddq
 
 
-def _basis2(h: float, s: float) -> np.ndarray:
-    """``[_basis(h) _basis(s)]`` (3, 12), built in one go (the 1 kHz path)."""
-    h2, s2 = h * h, s * s
-    h3, s3 = h2 * h, s2 * s
-    h4, s4 = h3 * h, s3 * s
-    return np.array([[1.0, h, h2, h3, h4, h4 * h, 1.0, s, s2, s3, s4, s4 * s],
-                     [0.0, 1.0, 2 * h, 3 * h2, 4 * h3, 5 * h4, 0.0, 1.0, 2 * s, 3 * s2, 4 * s3, 5 * s4],
-                     [0.0, 0.0, 2.0, 6 * h, 12 * h2, 20 * h3, 0.0, 0.0, 2.0, 6 * s, 12 * s2, 20 * s3]])
-
-
-def _basis(h: float) -> np.ndarray:
-    """(3, 6): row m evaluates the m-th derivative of ``sum_k c_k h^k`` (k = 0..5)."""
+def _rows(h: float) -> tuple[list, list, list]:
+    """Row m evaluates the m-th derivative (m = 0, 1, 2) of ``sum_k c_k h^k`` (k = 0..5)."""
     h2 = h * h
     h3 = h2 * h
     h4 = h3 * h
-    return np.array([[1.0, h, h2, h3, h4, h4 * h],
-                     [0.0, 1.0, 2 * h, 3 * h2, 4 * h3, 5 * h4],
-                     [0.0, 0.0, 2.0, 6 * h, 12 * h2, 20 * h3]])
+    return ([1.0, h, h2, h3, h4, h4 * h],
+            [0.0, 1.0, 2 * h, 3 * h2, 4 * h3, 5 * h4],
+            [0.0, 0.0, 2.0, 6 * h, 12 * h2, 20 * h3])
+
+
+def _basis(h: float) -> np.ndarray:
+    """(3, 6): :func:`_rows` as an array."""
+    return np.array(_rows(h))
+
+
+def _basis2(h: float, s: float) -> np.ndarray:
+    """``[_basis(h) _basis(s)]`` (3, 12), built from the rows (no hstack on the 1 kHz path)."""
+    a, b = _rows(h), _rows(s)
+    return np.array([a[0] + b[0], a[1] + b[1], a[2] + b[2]])
 
 
 class JointSmoother:
@@ -405,27 +404,33 @@ class JointSmoother:
         return self.output()
 
     # -- internals -----------------------------------------------------------------------
+    def _brake(self) -> tuple:
+        """``(limits, b, b^2, 4c, scale, free_lo, free_hi)`` for the current limits, cached.
+
+        Braking from ``v`` (zero acceleration at start) takes ``v^2/(2a) + v*a/(2j)``: with
+        ``b = a/(2j)`` and ``c = 1/(2a)`` the largest speed for a given room is
+        ``(sqrt(b^2 + 4c room) - b) / (2c)`` (times 0.98).  ``free_lo/hi`` bound the positions
+        with room enough for full speed, where :meth:`_clamp` caps nothing.
+        """
+        consts = getattr(self, "_brake_consts", None)
+        if consts is None or consts[0] is not self.limits:
+            lim = self.limits
+            a, j = lim.acceleration, lim.jerk
+            b = a / (2 * j)
+            c = 1 / (2 * a)
+            bb, c4, scale = b * b, 4 * c, 0.98 / (2 * c)
+            room = ((lim.velocity / scale + b) ** 2 - bb) / c4 * (1 + 1e-9) + 1e-12  # speed cap there >= v
+            consts = self._brake_consts = (lim, b, bb, c4, scale, lim.lower + room, lim.upper - room)
+        return consts
+
     def _free_range(self) -> tuple[np.ndarray, np.ndarray]:
         """Positions from which braking from full speed fits in the range (so _clamp caps nothing)."""
-        fr = getattr(self, "_free", None)
-        if fr is None or fr[0] is not self.limits:
-            self._max_speed_with_room(np.zeros(self.n))  # fills the constants
-            _, b, bb, c4, scale = self._brake_consts
-            v = self.limits.velocity
-            room = ((v / scale + b) ** 2 - bb) / c4 * (1 + 1e-9) + 1e-12  # _max_speed_with_room(room) >= v
-            fr = self._free = (self.limits, self.limits.lower + room, self.limits.upper - room)
-        return fr[1], fr[2]
+        consts = self._brake()
+        return consts[5], consts[6]
 
     def _max_speed_with_room(self, room: np.ndarray) -> np.ndarray:
         """Largest speed from which a stop (zero acceleration at start) fits in ``room``."""
-        consts = getattr(self, "_brake_consts", None)
-        if consts is None or consts[0] is not self.limits:
-            a, j = self.limits.acceleration, self.limits.jerk
-            # solve v^2/(2a) + v*a/(2j) = room for v >= 0 (conservative bound on the braking distance)
-            b = a / (2 * j)
-            c = 1 / (2 * a)
-            consts = self._brake_consts = (self.limits, b, b * b, 4 * c, 0.98 / (2 * c))
-        _, b, bb, c4, scale = consts
+        _, b, bb, c4, scale, _, _ = self._brake()
         return (np.sqrt(bb + c4 * room) - b) * scale
 
     def _input(self) -> ruckig.InputParameter:
