@@ -33,6 +33,7 @@ real-time kernel, libfranka refuses to run unless ``allow_no_realtime=True``
 from __future__ import annotations
 
 import collections
+import gc
 import re
 import subprocess
 import sys
@@ -46,7 +47,6 @@ from .backend import DEFAULT_FORCE_THRESHOLDS, DEFAULT_TORQUE_THRESHOLDS, Backen
 from .kinematics import Limits, default_kinematics
 from .limits_check import SafetyGate
 from .smoother import CAMERA_SCALE, SafetyScale
-
 
 
 def _ask(prompt: str) -> bool:
@@ -234,8 +234,7 @@ class FrankyBackend:
         self._move_async(q, dq)
 
     def state(self) -> JointState:
-        if self.robot is None:
-            raise BackendError("the Franka connection is closed")
+        self._require_open()
         try:
             st = self.robot.state  # one read: time, positions and velocities of the same cycle
             return JointState(float(st.time.to_sec()), np.array(st.q, float), np.array(st.dq, float))
@@ -290,8 +289,7 @@ class FrankyBackend:
 
     def recover(self) -> bool:
         """franky's automatic error recovery (after a reflex); True when the arm is ready again."""
-        if self.robot is None:
-            raise BackendError("the Franka connection is closed")
+        self._require_open()
         self._halt_feeder()
         try:
             ok = bool(self.robot.recover_from_errors())
@@ -306,11 +304,8 @@ class FrankyBackend:
         if self.robot is None:
             return
         self.stop()
-        robot, self.robot = self.robot, None
-        del robot
-        import gc
-
-        gc.collect()
+        self.robot = None
+        gc.collect()  # libfranka disconnects when franky's Robot is freed
 
     def __enter__(self) -> "FrankyBackend":
         return self
@@ -324,9 +319,12 @@ class FrankyBackend:
         return self._error
 
     # -- internals -----------------------------------------------------------------------
-    def _check_errors(self) -> None:
+    def _require_open(self) -> None:
         if self.robot is None:
             raise BackendError("the Franka connection is closed")
+
+    def _check_errors(self) -> None:
+        self._require_open()
         if self._error is not None:
             raise BackendError(f"the Franka reported an error: {self._error}")
         try:
