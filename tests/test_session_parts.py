@@ -7,7 +7,7 @@ import pytest
 
 from stargazer.cues.cueset import Cues
 from stargazer.errors import UserError
-from stargazer.session.batch_limits import BatchLimitMonitor, gate_passes
+from stargazer.session.batch_limits import BatchLimitMonitor
 from stargazer.session.metrics import compute_metrics
 from stargazer.session.watchdog import KeepOut, Watchdog, WatchdogConfig
 
@@ -110,10 +110,10 @@ def test_batch_monitor_counts_like_the_sample_monitor(kin):
 
     gate = SafetyGate(kin.limits)
     ok_q, ok_dq = NEUTRAL_Q, np.full(7, 0.5)
-    assert gate_passes(gate, ok_q, ok_dq) and gate.check(ok_q, ok_dq) is None
+    assert gate.passes(ok_q, ok_dq) and gate.check(ok_q, ok_dq) is None
     for q, dq in [(ok_q + np.array([10, 0, 0, 0, 0, 0, 0]), ok_dq), (ok_q, np.full(7, 5.0)),
                   (np.full(7, np.nan), ok_dq), (ok_q, np.full(7, np.inf))]:
-        assert not gate_passes(gate, q, dq) and gate.check(q, dq) is not None
+        assert not gate.passes(q, dq) and gate.check(q, dq) is not None
 
 
 def test_log_source_errors(tmp_path):

@@ -8,9 +8,9 @@ the same finite differences, tolerances and counts as calling ``observe`` on eac
     mon.observe_batch(np.array(samples))     # (n, 7): 100 samples of 1 kHz
     mon.counts                               # {"position_violations": 0, ...}
 
-:func:`gate_passes` is the fast path of :class:`~stargazer.robot.limits_check.SafetyGate`:
-True exactly when ``gate.check(q, dq)`` would return ``None``; the session asks the gate itself
-for the reason only when it fails.
+The per-sample gate's fast path is :meth:`~stargazer.robot.limits_check.SafetyGate.passes`
+(True exactly when ``gate.check(q, dq)`` would return ``None``); the session asks the gate for
+the reason only when it fails.
 """
 
 from __future__ import annotations
@@ -18,11 +18,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..robot.limits_check import KINDS, LimitMonitor
-
-
-def gate_passes(gate, q: np.ndarray, dq: np.ndarray) -> bool:
-    """``gate.passes(q, dq)``: True exactly when ``gate.check(q, dq)`` would return ``None``."""
-    return gate.passes(q, dq)
 
 
 class BatchLimitMonitor(LimitMonitor):

@@ -741,7 +741,7 @@ class RobotNode:
     def run(self, stop: threading.Event | None = None, duration: float | None = None) -> dict:
         from ..robot.limits_check import SafetyGate
         from ..robot.smoother import JointSmoother
-        from .batch_limits import BatchLimitMonitor, gate_passes
+        from .batch_limits import BatchLimitMonitor
 
         stop = stop or _stop_flag()
         cfg = self.cfg
@@ -821,7 +821,7 @@ class RobotNode:
                     out = sm.update()
                     self.t = (i + 1) * DT
                     q, dq = out.q, out.dq
-                    if not gate_passes(gate, q, dq):
+                    if not gate.passes(q, dq):
                         why = gate.check(q, dq) or "command outside the limits"
                         self.stats["gate_blocked"] += 1
                         if hold_reason != "safety":
@@ -849,7 +849,7 @@ class RobotNode:
                 sm.stop()
             for _ in range(3000):
                 out = sm.update()
-                if gate_passes(gate, out.q, out.dq):
+                if gate.passes(out.q, out.dq):
                     try:
                         self.backend.command(out.q, out.dq)
                     except Exception:

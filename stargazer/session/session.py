@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from .batch_limits import BatchLimitMonitor, gate_passes
+from .batch_limits import BatchLimitMonitor
 from .log import SessionLog
 from .metrics import compute_metrics
 from .progress import Progress
@@ -426,7 +426,7 @@ class Session:
             return
         out = self.smoother.update()
         q, dq = out.q, out.dq
-        if not gate_passes(self.gate, q, dq):
+        if not self.gate.passes(q, dq):
             reason = self.gate.check(q, dq) or "command outside the limits"
             self._stop(t, "safety", reason)
             return  # never reaches the robot
@@ -466,7 +466,7 @@ class Session:
             st = self.backend.state()
             q = np.asarray(st.q, float)
             zero = np.zeros_like(q)
-            if not gate_passes(self.gate, q, zero):
+            if not self.gate.passes(q, zero):
                 return
             self.backend.command(q, zero)
         except Exception as err:
