@@ -73,7 +73,7 @@ import numpy as np
 
 from .casadi_fk import CameraFK
 from .framing import desired_direction, framing_error
-from .request import CameraRequest, OrbitSpec, PlannerInput, PlanResult
+from .request import BASE_FOV_DEG, CameraRequest, OrbitSpec, PlannerInput, PlanResult
 
 FAR = 1.0e3  # where unused keep-out spheres are parked
 
@@ -150,8 +150,6 @@ _RHO = 1.0e3  # L1 penalty on slack of soft constraints
 
 def _zoom_gain(req: CameraRequest) -> float:
     """How much a framing angle counts at the request's field of view, relative to zoom 1."""
-    from .request import BASE_FOV_DEG
-
     base = math.tan(math.radians(BASE_FOV_DEG) / 2.0)
     t = math.tan(float(req.fov) / 2.0)
     return float((base / t) ** 2) if math.isfinite(t) and t > 1e-6 else 1.0
