@@ -2,6 +2,8 @@
 
 ``require_system(cmd, package)`` skips a test when a Debian package is missing on a
 developer machine, but fails it under CI (``STARGAZER_CI=1``), where ``.ci/run`` installs it.
+``copy_default_tree(dir)`` copies the shipped default tree (and what it imports) to edit it.
+``stream(smoother, monitor, steps)`` runs a smoother at 1 kHz through a limit monitor.
 """
 
 from __future__ import annotations
@@ -24,6 +26,27 @@ def require_system(cmd: str, package: str) -> str:
     if os.environ.get("STARGAZER_CI"):
         pytest.fail(msg)
     pytest.skip(msg)
+
+
+def copy_default_tree(tmp_path: Path) -> Path:
+    """``trees/stargazer.yaml`` and ``common.yaml`` copied to ``tmp_path/trees``; the main file's path."""
+    trees = tmp_path / "trees"
+    trees.mkdir()
+    for name in ("stargazer.yaml", "common.yaml"):
+        shutil.copy(ROOT / "trees" / name, trees / name)
+    return trees / "stargazer.yaml"
+
+
+def stream(sm, mon, steps, gate=None):
+    """``steps`` smoother samples, each observed by ``mon`` (and passing ``gate``); the outputs."""
+    outs = []
+    for _ in range(steps):
+        o = sm.update()
+        mon.observe(o.q)
+        if gate is not None:
+            assert gate.check(o.q, o.dq) is None
+        outs.append(o)
+    return outs
 
 
 @pytest.fixture(scope="session")

@@ -6,17 +6,7 @@ import pytest
 from stargazer.robot.kinematics import NEUTRAL_Q
 from stargazer.robot.limits_check import LimitMonitor, SafetyGate
 from stargazer.robot.smoother import CAMERA_SCALE, NO_SCALE, JointSmoother
-
-
-def run(sm, mon, steps, gate=None):
-    outs = []
-    for _ in range(steps):
-        o = sm.update()
-        mon.observe(o.q)
-        if gate is not None:
-            assert gate.check(o.q, o.dq) is None
-        outs.append(o)
-    return outs
+from conftest import stream as run
 
 
 def test_reaches_target_and_rests(kin):

@@ -5,20 +5,10 @@ import numpy as np
 from stargazer.robot.kinematics import NEUTRAL_Q
 from stargazer.robot.limits_check import LimitMonitor, SafetyGate
 from stargazer.robot.smoother import JointSmoother, Reference
+from conftest import stream as run
 
 DT_PLAN = 0.1
 N = 10
-
-
-def run(sm, mon, steps, gate=None):
-    outs = []
-    for _ in range(steps):
-        o = sm.update()
-        mon.observe(o.q)
-        if gate is not None:
-            assert gate.check(o.q, o.dq) is None
-        outs.append(o)
-    return outs
 
 
 def path(t, amp=0.25, w=0.9):

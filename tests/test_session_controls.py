@@ -71,18 +71,12 @@ def test_pause_step_inject_resume(tmp_path):
 def test_hot_reload_mid_take_and_a_broken_edit_never_stops_it(tmp_path):
     """The tree file is edited while the take runs: a broken edit is reported and the running
     tree goes on; the fixed edit swaps in at a tick boundary."""
-    import shutil
-
     from stargazer.session.faults import _Wrap
     from stargazer.session.session import SessionConfig, build_session
     from stargazer.session.sources import ScenarioSource
-    from conftest import ROOT
+    from conftest import copy_default_tree
 
-    trees = tmp_path / "trees"
-    trees.mkdir()
-    for name in ("stargazer.yaml", "common.yaml"):
-        shutil.copy(ROOT / "trees" / name, trees / name)
-    tree = trees / "stargazer.yaml"
+    tree = copy_default_tree(tmp_path)
     good = tree.read_text()
 
     class Editor(_Wrap):  # the user saving the file at set session times

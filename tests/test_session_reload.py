@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 import threading
 import time
 
 import pytest
 
-from conftest import ROOT
+from conftest import copy_default_tree
 
 pytestmark = pytest.mark.slow
 
@@ -40,11 +39,7 @@ def test_edits_while_the_take_runs(tmp_path):
     from stargazer.session.session import SessionConfig, build_session
     from stargazer.session.sources import ScenarioSource
 
-    trees = tmp_path / "trees"
-    trees.mkdir()
-    for name in ("stargazer.yaml", "common.yaml"):
-        shutil.copy(ROOT / "trees" / name, trees / name)
-    tree = trees / "stargazer.yaml"
+    tree = copy_default_tree(tmp_path)
     original = tree.read_text()
     assert original.count("        - shot: action\n") == 1
     swapped = original.replace("        - shot: action\n", "        - shot: over-the-shoulder\n")
