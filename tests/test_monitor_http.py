@@ -106,3 +106,25 @@ def test_other_sites_cannot_send_controls(mon):
                    headers={"Content-Type": "application/json", "Origin": f"http://localhost:{mon.port}"})
     assert r.status_code == 200
     assert [c.kind for c in mon.controls()] == ["pause"]
+
+
+def test_the_same_tree_again_keeps_the_statuses_and_a_new_tree_clears_them(mon):
+    tree = {"name": "root", "type": "Selector", "children": [{"name": "a", "type": "Shot"}]}
+    mon.publish("tree", tree)
+    mon.publish("tick", {"t": 1.0, "statuses": {"root": "RUNNING", "root/a": "RUNNING"}})
+    with httpx.stream("GET", mon.url + "events", timeout=5) as r:
+        events = []
+        for line in r.iter_lines():
+            if line.startswith("event:"):
+                events.append(line.split(":", 1)[1].strip())
+                if events[-1] == "hello":
+                    # the director node's periodic re-send of an unchanged tree, then a real change
+                    mon.publish("tree", dict(tree))
+                    mon.publish("shot", {"t": 1.1, "shot": "a", "kind": "action"})
+                if events[-1] == "shot":
+                    break
+    assert events == ["hello", "shot"]  # the re-sent tree was not pushed to the page as a new one
+    assert httpx.get(mon.url + "state").json()["statuses"] == {"root": "RUNNING", "root/a": "RUNNING"}
+    mon.publish("tree", {"name": "root2", "type": "Sequence", "children": []})
+    s = httpx.get(mon.url + "state").json()
+    assert s["tree"]["name"] == "root2" and s["statuses"] == {}

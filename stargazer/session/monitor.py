@@ -28,7 +28,9 @@ robot; only 127.0.0.1/localhost Host headers are served, against DNS rebinding).
 
 Node statuses are keyed by node path: a node's ``status_of`` or ``path`` field when the tree
 structure carries one (the director's does), else the names from the root joined with ``/``.
-Each tick's ``statuses`` lists the nodes ticked that tick; the others show as not ticked.
+Each tick's ``statuses`` lists the nodes ticked that tick; the others show as not ticked. A
+``tree`` equal to the one already shown changes nothing (the director node re-sends its tree
+every 2 s for monitors that join late); a different tree clears the statuses until the next tick.
 """
 
 from __future__ import annotations
@@ -223,6 +225,10 @@ class MonitorServer:
         data = _jsonable(data if isinstance(data, dict) else {"value": data})
         with self._lock:
             if kind == "tree":
+                if data == self._tree:
+                    # the same tree again (the director node re-sends it every 2 s for monitors
+                    # that join late): nothing changed, so this tick's statuses stand
+                    return
                 self._tree = data
                 self._statuses = {}
                 msg = data
