@@ -4,12 +4,16 @@
 developer machine, but fails it under CI (``STARGAZER_CI=1``), where ``.ci/run`` installs it.
 ``copy_default_tree(dir)`` copies the shipped default tree (and what it imports) to edit it.
 ``stream(smoother, monitor, steps)`` runs a smoother at 1 kHz through a limit monitor.
+``wait_for(pred, timeout)`` polls until ``pred()`` is true (returns False on time-out);
+``free_port()`` is a free TCP port on 127.0.0.1.
 """
 
 from __future__ import annotations
 
 import os
 import shutil
+import socket
+import time
 from pathlib import Path
 
 import pytest
@@ -54,3 +58,18 @@ def kin():
     from stargazer.robot.kinematics import default_kinematics
 
     return default_kinematics()
+
+
+def wait_for(pred, timeout: float = 5.0, poll: float = 0.02) -> bool:
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        if pred():
+            return True
+        time.sleep(poll)
+    return False
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]

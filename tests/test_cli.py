@@ -37,3 +37,11 @@ def test_os_errors_on_user_paths_are_one_line(tmp_path):
     out = run_cli("cut", str(a_file / "sub"))
     assert out.returncode == 2
     assert "Traceback" not in out.stderr and out.stderr.strip()
+
+
+def test_monitor_node_with_a_camera_it_cannot_open_is_one_line(tmp_path):
+    out = run_cli("node", "monitor", "--camera", str(tmp_path / "missing.mp4"), "--duration", "1")
+    assert out.returncode == 2
+    assert "cannot open camera source" in out.stderr and "Traceback" not in out.stderr
+    out = run_cli("node", "monitor", "--size", "10")
+    assert out.returncode == 2 and "expected WIDTHxHEIGHT" in out.stderr

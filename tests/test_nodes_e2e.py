@@ -5,7 +5,6 @@ on the bus are counted and dropped."""
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -13,16 +12,12 @@ import time
 import numpy as np
 import pytest
 
+from conftest import free_port, wait_for
 from stargazer.session.transport import ZenohBus
 
 SCENARIO, DURATION = "smoke", 7.0
 TICK = 1.0 / 30.0
 
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def node(role, *args, log):
@@ -30,14 +25,6 @@ def node(role, *args, log):
     return subprocess.Popen([sys.executable, "-m", "stargazer", "node", role, *args], stdout=log, stderr=subprocess.STDOUT,
                             env=env)
 
-
-def wait_for(pred, timeout):
-    t0 = time.time()
-    while time.time() - t0 < timeout:
-        if pred():
-            return True
-        time.sleep(0.05)
-    return False
 
 
 def stop_all(procs):
@@ -98,6 +85,9 @@ def test_four_nodes_on_loopback_decide_like_the_in_process_run(tmp_path):
         # what the monitor node shows came over the bus from the director
         st = httpx.get(url + "state", timeout=5).json()
         assert st["tree"] is not None and st["statuses"] and st["shot"]["kind"] == shots[-1]["kind"]
+        # and its camera preview is drawn there, from the robot's state on the bus
+        assert wait_for(lambda: httpx.get(url + "frame.jpg", timeout=5).status_code == 200, 30), "no preview"
+        assert httpx.get(url + "frame.jpg", timeout=5).content[:2] == b"\xff\xd8"
         out, _ = ref.communicate(timeout=120)
         expected = json.loads(out.split("DECISIONS ", 1)[1])
     finally:

@@ -7,6 +7,7 @@ import time
 import numpy as np
 import pytest
 
+from conftest import wait_for
 from stargazer.session.nodes import (BusMonitor, BusSource, RobotConfig, RobotNode, SensorsNode, _director_ticks)
 from stargazer.session.sources import ScenarioSource
 from stargazer.session.transport import LocalBus
@@ -193,26 +194,18 @@ def test_monitor_node_serves_bus_messages_and_publishes_its_controls():
     th = threading.Thread(target=lambda: node.run(stop=stop))
     th.start()
     try:
-        assert _wait(lambda: node._started)
+        assert wait_for(lambda: node._started)
         bus.publish("shot", {"t": 1.0, "shot": "point", "kind": "object", "modifiers": {}, "movement": "track"})
         bus.publish("tick", {"t": 1.0, "statuses": {"root": "RUNNING"}, "blackboard_changes": {"shot": "point"}})
         st = httpx.get(node.server.url + "state", timeout=5).json()
         assert st["shot"]["kind"] == "object" and st["statuses"] == {"root": "RUNNING"}
         assert httpx.post(node.server.url + "control", json={"kind": "inject", "cue": "raise_hand"}, timeout=5).status_code == 200
-        assert _wait(lambda: controls)
+        assert wait_for(lambda: controls)
         assert controls[0]["kind"] == "inject" and controls[0]["cue"] == "raise_hand"
     finally:
         stop.set()
         th.join(10)
 
-
-def _wait(pred, timeout=5.0):
-    t0 = time.time()
-    while time.time() - t0 < timeout:
-        if pred():
-            return True
-        time.sleep(0.02)
-    return False
 
 
 def test_node_command_reports_bad_input_without_a_traceback(capsys):

@@ -1,27 +1,13 @@
 """Buses: JSON delivery, malformed payloads counted and dropped, a Zenoh peer that comes back."""
 
-import socket
-import time
 
 import numpy as np
 import pytest
 
+from conftest import free_port, wait_for
 from stargazer.session.transport import LocalBus, ZenohBus, decode, encode
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_for(pred, timeout=5.0):
-    t0 = time.time()
-    while time.time() - t0 < timeout:
-        if pred():
-            return True
-        time.sleep(0.02)
-    return False
 
 
 def test_encode_handles_numpy_and_decode_rejects_non_objects():

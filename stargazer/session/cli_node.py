@@ -28,7 +28,7 @@ def _endpoint(text: str) -> str:
     return text
 
 
-from .cli_run import _positive, add_franka_arguments, franka_settings  # noqa: E402  (shared parsers)
+from .cli_run import _positive, _size, add_franka_arguments, franka_settings  # noqa: E402  (shared parsers)
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -81,6 +81,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     m = sub.add_parser("monitor", help="serve the web camera monitor from the bus; publish its controls")
     m.add_argument("--port", type=int, default=0, help="HTTP port on 127.0.0.1 (default: a free one)")
     m.add_argument("--host", default="127.0.0.1", help="HTTP address (default 127.0.0.1)")
+    m.add_argument("--preview", action=argparse.BooleanOptionalAction, default=True,
+                   help="draw the camera preview here: a simulated workcell posed from robot/state and the "
+                        "sensed instructor (default on)")
+    m.add_argument("--camera", metavar="SRC",
+                   help="preview a real camera instead: a device index (0), a stream URL or a video file")
+    m.add_argument("--preview-fps", type=_positive, default=5.0, metavar="FPS",
+                   help="preview frames per second at most (default 5)")
+    m.add_argument("--size", type=_size, default=(640, 360), help="preview size WxH (default 640x360)")
     _common(m)
 
 
@@ -153,7 +161,8 @@ def run(args) -> int:
                 print(json.dumps({k: v for k, v in summary.items() if k != "events"}), file=sys.stderr)
             return 0 if summary["limit_violations"] == 0 else 1
         if role == "monitor":
-            node = nodes.MonitorNode(bus, port=args.port, host=args.host, quiet=args.quiet)
+            node = nodes.MonitorNode(bus, port=args.port, host=args.host, quiet=args.quiet, preview=args.preview,
+                                     camera=args.camera, preview_fps=args.preview_fps, size=args.size)
             node.run(duration=args.duration)
             return 0
     finally:

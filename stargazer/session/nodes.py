@@ -406,6 +406,9 @@ class BusMonitor:
     """The session's monitor interface, on the bus: ``publish`` -> topics, ``controls`` <- ``control``."""
 
     TOPICS = {"tick": "tick", "shot": "shot", "cues": "cues", "tree": "tree", "event": "event"}
+    #: the director has no camera: the session renders no preview frames for it (the monitor
+    #: node draws its own, :class:`MonitorNode`)
+    wants_frames = False
 
     def __init__(self, bus):
         self.bus = bus
@@ -429,7 +432,7 @@ class BusMonitor:
     def publish(self, kind: str, data) -> None:
         topic = self.TOPICS.get(kind)
         if topic is None:
-            return  # frames: the director has no camera
+            return  # frames (the session sends none, see wants_frames)
         if kind == "tree":
             self.tree = data
         self.bus.publish(topic, data if isinstance(data, dict) else {"value": data})
@@ -465,7 +468,7 @@ class PublishingPlanner:
         inp = self._resync(inp)
         res = self.inner.update(inp)
         try:
-            self.publish(inp.t, res)
+            self.publish(inp.t, res, zoom=getattr(inp.request, "zoom", None))
         except Exception as err:  # the take goes on without the robot; its watchdog stops it
             print(f"director: plan not published: {err}", file=sys.stderr)
         return res
@@ -485,7 +488,7 @@ class PublishingPlanner:
             return inp
         return dataclasses.replace(inp, q=r["q"].copy(), dq=r["dq"].copy())
 
-    def publish(self, t: float, res) -> None:
+    def publish(self, t: float, res, zoom: float | None = None) -> None:
         if res is None or not (np.all(np.isfinite(res.q)) and np.all(np.isfinite(res.dq))):
             return
         self.seq += 1
@@ -500,6 +503,8 @@ class PublishingPlanner:
             "dt": float(res.dt), "status": res.status, "hold": bool(sm is not None and sm.stopped),
             "sent": _now(), "src_sent": src_sent,
         }
+        if zoom is not None and math.isfinite(float(zoom)):
+            msg["zoom"] = float(zoom)  # the shot's digital zoom, for camera previews
         # the whole horizon when the session's own (shadow) smoother follows it, so the robot does too
         traj = getattr(res, "trajectory", None)
         cfg = getattr(self.session, "cfg", None)
@@ -919,21 +924,45 @@ class RobotNode:
 
 # ============================================================================ monitor
 class MonitorNode:
-    """The web camera monitor fed from the bus; its controls go out on ``control``."""
+    """The web camera monitor fed from the bus; its controls go out on ``control``.
+
+    Its camera preview is drawn here (:class:`~stargazer.session.preview.Preview`), since the
+    director node has no camera: by default a local simulated workcell posed from
+    ``robot/state`` and the sensed ``instructor``, zoomed by each ``plan``'s ``zoom``; with
+    ``camera=SRC`` a real camera's picture; ``preview=False`` for none.  It renders only when
+    something changed, at most ``preview_fps`` times a second.
+    """
 
     KINDS = ("tick", "shot", "cues", "tree", "event")
 
-    def __init__(self, bus, port: int = 0, host: str = "127.0.0.1", quiet: bool = False):
+    def __init__(self, bus, port: int = 0, host: str = "127.0.0.1", quiet: bool = False, preview: bool = True,
+                 camera: str | None = None, preview_fps: float = 5.0, size: tuple[int, int] = (640, 360)):
         from .monitor import MonitorServer
 
         self.bus = bus
         self.server = MonitorServer(port=port, host=host)
         self.quiet = quiet
         self.stats = collections.Counter()
-        self.heartbeat = Heartbeat(bus, "monitor", extra=lambda: {"url": self.server.url if self._started else None})
+        self.preview = None
+        if preview or camera is not None:
+            from .preview import Preview
+
+            self.preview = Preview(size=size, camera=camera)
+        self.preview_fps = float(preview_fps)
+        self._info: dict = {}
+        self.heartbeat = Heartbeat(bus, "monitor", extra=self._hb)
         self._started = False
         for kind in self.KINDS:
             bus.subscribe(kind, self._forward)
+        if self.preview is not None:
+            bus.subscribe("robot/state", self._on_preview_input)
+            bus.subscribe("instructor", self._on_preview_input)
+            bus.subscribe("plan", self._on_preview_input)
+
+    def _hb(self) -> dict:
+        return {"url": self.server.url if self._started else None,
+                "preview": None if self.preview is None else self.preview.kind,
+                "preview_frames": 0 if self.preview is None else self.preview.frames}
 
     def _forward(self, topic: str, msg: dict) -> None:
         try:
@@ -941,6 +970,44 @@ class MonitorNode:
             self.stats[topic] += 1
         except (ValueError, TypeError):
             self.stats["dropped_malformed"] += 1
+            return
+        if topic == "shot":
+            mods = msg.get("modifiers") or {}
+            self._info.update(shot=msg.get("shot"), kind=msg.get("kind"), framing=mods.get("framing", "normal"),
+                              angle=mods.get("angle", "standard"), movement=msg.get("movement") or "track")
+        elif topic == "cues":
+            flags = msg.get("flags") or {}
+            self._info.update(t=msg.get("t"), point_left=bool(flags.get("point_left")),
+                              point_right=bool(flags.get("point_right")))
+
+    def _on_preview_input(self, topic: str, msg: dict) -> None:
+        try:
+            if topic == "robot/state":
+                self.preview.robot(msg["q"])
+            elif topic == "instructor":
+                self.preview.instructor(msg)
+            elif msg.get("zoom") is not None:  # plan
+                self.preview.zoom(msg["zoom"])
+        except (KeyError, TypeError, ValueError):
+            self.stats["dropped_malformed"] += 1
+
+    def _preview_loop(self, stop: threading.Event) -> None:
+        period = 1.0 / max(self.preview_fps, 1e-3)
+        failed = False
+        while not stop.wait(period):
+            try:
+                img = self.preview.render(dict(self._info))
+            except Exception as err:  # no renderer, no camera: the monitor goes on without a picture
+                self.stats["preview_errors"] += 1
+                if not failed and not self.quiet:
+                    print(f"monitor: no camera preview: {type(err).__name__}: {err}", file=sys.stderr, flush=True)
+                failed = True
+                if self.preview.kind == "sim":
+                    return  # a workcell that cannot be built will not build on the next try
+                continue
+            if img is not None:
+                self.server.publish("frame", img)
+                self.stats["preview_frames"] += 1
 
     def run(self, stop: threading.Event | None = None, duration: float | None = None) -> dict:
         stop = stop or _stop_flag()
@@ -949,6 +1016,12 @@ class MonitorNode:
         if not self.quiet:
             print(f"camera monitor: {self.server.url}", file=sys.stderr, flush=True)
         self.heartbeat.start()
+        preview_stop = threading.Event()
+        drawer = None
+        if self.preview is not None:
+            drawer = threading.Thread(target=self._preview_loop, args=(preview_stop,), name="monitor-preview",
+                                      daemon=True)
+            drawer.start()
         t0 = time.monotonic()
         try:
             while not stop.wait(0.05):
@@ -958,6 +1031,10 @@ class MonitorNode:
                 if duration is not None and time.monotonic() - t0 >= duration:
                     break
         finally:
+            preview_stop.set()
+            if drawer is not None:
+                drawer.join(5)
+                self.preview.close()
             self.heartbeat.stop()
             self.server.stop()
         return dict(self.stats)

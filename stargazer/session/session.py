@@ -490,9 +490,11 @@ class Session:
         self._event(t, "recover", "backend answers again: stream restarted at the measured position")
 
     def _frame(self, t: float, index: int) -> None:
-        if not (self.recorder or self.render_worker or self.monitor is not None):
+        # a monitor elsewhere (the director node's, on the bus) draws its own preview
+        monitor_frames = self.monitor is not None and getattr(self.monitor, "wants_frames", True)
+        if not (self.recorder or self.render_worker or monitor_frames):
             return  # the avatar only matters for pictures
-        want_jpeg = self.monitor is not None and index % 2 == 0
+        want_jpeg = monitor_frames and index % 2 == 0
         if self.recorder is None and self.render_worker is None and not want_jpeg and self.camera is None:
             return
         if self.camera is not None:
