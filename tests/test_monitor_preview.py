@@ -57,10 +57,8 @@ def test_sim_preview_draws_the_robot_camera_and_zooms_like_a_centre_crop(pose):
         q2[0] += 0.3
         p.robot(q2)
         assert corr(p.render(), tight) < 0.5
-        # the camera-monitor overlay is drawn when info is given
         p.robot(q)
-        shown = p.render({"shot": "follow_hands", "kind": "action", "framing": "tight"})
-        assert np.abs(shown.astype(int) - tight).mean() > 0.5 and corr(shown, tight) > 0.8
+        assert np.array_equal(p.render(), tight)  # back where it was: the same picture
         for bad in (lambda: p.robot([0.0, 1.0]), lambda: p.robot([np.nan] * 7), lambda: p.zoom(-1.0)):
             with pytest.raises(ValueError):
                 bad()

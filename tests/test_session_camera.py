@@ -126,8 +126,10 @@ def test_the_monitor_preview_shows_the_camera_with_the_shot_zoom(tmp_path):
         assert r.status_code == 200 and r.headers["content-type"] == "image/jpeg"
         img = cv2.imdecode(np.frombuffer(r.content, np.uint8), cv2.IMREAD_COLOR)
         assert (img.shape[1], img.shape[0]) == SIZE
-        # (the centre band only: the preview carries the monitor overlay, whose left-hand dot is red)
         assert _red_width(img[SIZE[1] // 2 - 8: SIZE[1] // 2 + 8]) == pytest.approx(2 * 21, abs=4)
+        # and it is the bare picture: the page draws its live widgets over it, so the overlay
+        # (whose pointing dots are red) is not burnt in as well; the square is the only red
+        assert _red_width(img) == pytest.approx(2 * 21, abs=4)
         assert httpx.get(mon.url + "state", timeout=5).json()["frame_index"] > 10
     finally:
         mon.stop()

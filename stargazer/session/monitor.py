@@ -15,7 +15,8 @@ publishes what happens; browsers get it through server-sent events and send cont
         c.kind   # "pause" | "resume" | "step" | "inject" | "reload"
     mon.stop()
 
-The page (``monitor_static/``, plain JavaScript, no build step) shows the camera preview with
+The page (``monitor_static/``, plain JavaScript, no build step) shows the camera preview (send
+the bare picture: the page draws its widgets over it, live) with
 the shot icon and the left/right pointing indicators, framing, angle and movement, the tree
 with live node statuses, the blackboard and a strip of recent cues, and has buttons for pause,
 step one tick, inject a cue (name + duration) and reload the tree.

@@ -949,7 +949,6 @@ class MonitorNode:
 
             self.preview = Preview(size=size, camera=camera)
         self.preview_fps = float(preview_fps)
-        self._info: dict = {}
         self.heartbeat = Heartbeat(bus, "monitor", extra=self._hb)
         self._started = False
         for kind in self.KINDS:
@@ -970,15 +969,6 @@ class MonitorNode:
             self.stats[topic] += 1
         except (ValueError, TypeError):
             self.stats["dropped_malformed"] += 1
-            return
-        if topic == "shot":
-            mods = msg.get("modifiers") or {}
-            self._info.update(shot=msg.get("shot"), kind=msg.get("kind"), framing=mods.get("framing", "normal"),
-                              angle=mods.get("angle", "standard"), movement=msg.get("movement") or "track")
-        elif topic == "cues":
-            flags = msg.get("flags") or {}
-            self._info.update(t=msg.get("t"), point_left=bool(flags.get("point_left")),
-                              point_right=bool(flags.get("point_right")))
 
     def _on_preview_input(self, topic: str, msg: dict) -> None:
         try:
@@ -996,7 +986,7 @@ class MonitorNode:
         failed = False
         while not stop.wait(period):
             try:
-                img = self.preview.render(dict(self._info))
+                img = self.preview.render()
             except Exception as err:  # no renderer, no camera: the monitor goes on without a picture
                 self.stats["preview_errors"] += 1
                 if not failed and not self.quiet:

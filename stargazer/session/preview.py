@@ -3,13 +3,14 @@
 In process the session renders the robot camera's picture itself (:mod:`.render`).
 ``stargazer node monitor`` may run on another machine, so it draws its own: a simulated
 workcell posed from the robot's joints and the instructor's sensed pose, or the picture of a
-real camera, with the shot's digital zoom and the camera-monitor overlay::
+real camera, with the shot's digital zoom. The picture is bare: the monitor page draws its
+live widgets (shot icon, pointing, framing) over it::
 
     p = Preview(size=(640, 360))        # a local PyBullet workcell (EGL when there is one)
     p.robot(q)                          # robot/state: the joints the arm was commanded to
     p.instructor(state)                 # instructor: the sensed pose, drawn as the avatar
     p.zoom(2.0)                         # plan: the shot's digital zoom (eased, like the session's)
-    img = p.render(info)                # HxWx3 RGB with the overlay, or None when nothing changed
+    img = p.render()                    # HxWx3 RGB, or None when nothing changed
     p.close()
 
     p = Preview(camera="0")             # a real camera instead: a device, a stream URL or a file
@@ -27,8 +28,6 @@ import threading
 import time
 
 import numpy as np
-
-from .overlay import draw_overlay
 
 #: seconds for the simulated view's zoom to reach 63 % of a new level (the session's ``zoom_tau``)
 ZOOM_TAU = 0.4
@@ -88,10 +87,9 @@ class Preview:
                 self._zoom_target, self._changed = level, True
 
     # ------------------------------------------------------------------ output (the preview's thread)
-    def render(self, info: dict | None = None) -> np.ndarray | None:
-        """The next picture with the overlay drawn from ``info`` (see :func:`.overlay.draw_overlay`;
-        None: the bare picture), or None when the simulated view has nothing new to show (no
-        joints yet, or nothing changed and the zoom has settled)."""
+    def render(self) -> np.ndarray | None:
+        """The next picture, or None when the simulated view has nothing new to show (no joints
+        yet, or nothing changed and the zoom has settled) or the camera gave no frame."""
         if self.camera_source is not None:
             img = self._camera_picture()
         else:
@@ -99,7 +97,7 @@ class Preview:
         if img is None:
             return None
         self.frames += 1
-        return img if info is None else draw_overlay(img, info)
+        return img
 
     def _eased_zoom(self) -> float:
         now = self.clock()

@@ -58,13 +58,12 @@ def _serve(address: str, authkey: bytes) -> None:
             if img is None:
                 img = np.zeros((size[1], size[0], 3), np.uint8)
             rec.write(img, t)
-            shown = draw_overlay(img, info) if (over is not None or want_jpeg) else None
             if over is not None:
-                over.write(shown, t)
-            if want_jpeg:
+                over.write(draw_overlay(img, info), t)
+            if want_jpeg:  # the bare picture: the monitor page draws its own live widgets over it
                 import cv2
 
-                ok, jpg = cv2.imencode(".jpg", cv2.cvtColor(shown, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, 70])
+                ok, jpg = cv2.imencode(".jpg", cv2.cvtColor(img, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, 70])
                 jpeg = jpg.tobytes() if ok else None
             frames += 1
             conn.send(("frame", index, jpeg))

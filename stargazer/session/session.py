@@ -580,13 +580,11 @@ class Session:
                 from .video import draw_overlay
 
                 self.overlay_recorder.write(draw_overlay(img, info), t)
-        if want_jpeg:
+        if want_jpeg:  # the bare picture: the monitor page draws its own live widgets over it
             try:
                 import cv2
 
-                from .video import draw_overlay
-
-                ok, jpg = cv2.imencode(".jpg", cv2.cvtColor(draw_overlay(img, info), cv2.COLOR_RGB2BGR),
+                ok, jpg = cv2.imencode(".jpg", cv2.cvtColor(np.ascontiguousarray(img, np.uint8), cv2.COLOR_RGB2BGR),
                                        [cv2.IMWRITE_JPEG_QUALITY, 70])
                 if ok:
                     self._publish("frame", jpg.tobytes())
