@@ -23,6 +23,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "tree": ("stargazer.director.cli", "check, show, tick and export behaviour trees"),
     "train": ("stargazer.cues.cli_train", "train the cue models (pointing, speech)"),
     "eval": ("stargazer.cues.cli_eval", "evaluate the cue models on a labelled file"),
+    "listen": ("stargazer.cues.cli_listen", "hear the instructor offline (microphone or WAV), send utterances to a live session"),
     "node": ("stargazer.session.cli_node", "run one stage as a Zenoh node (multi-machine)"),
     "bench": ("stargazer.bench", "benchmarks: ours beside the baseline, in one run"),
 }

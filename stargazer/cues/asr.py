@@ -7,7 +7,7 @@ decoded with pocketsphinx's bundled US-English acoustic model::
     utts = transcribe_wav("take.wav", lm="general") # pocketsphinx's general English LM
     for u in transcribe_stream(proc.stdout):        # raw 16 kHz mono s16le, e.g. `arecord`
         print(u.start, u.text)
-    for u in microphone():                          # `arecord` on the default ALSA device
+    for u in microphone():                          # `arecord` on the default ALSA device (`stargazer listen`)
         ...
 
 Language model.  ``lm="instructor"`` (default) is a small trigram model of instructor speech
@@ -155,12 +155,21 @@ def microphone(*, device: str | None = None, lm: str | Path = "instructor", t0: 
     cmd = [exe, "-q", "-t", "raw", "-f", "S16_LE", "-c", "1", "-r", str(SAMPLE_RATE)]
     if device:
         cmd += ["-D", device]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
+        try:
+            proc.wait(timeout=0.3)  # no device, busy device, bad name: arecord exits at once
+        except subprocess.TimeoutExpired:
+            pass
+        else:
+            err = proc.stderr.read().decode(errors="replace").strip()
+            raise RuntimeError(f"arecord could not record{' from ' + device if device else ''}: "
+                               f"{err or 'exit code ' + str(proc.returncode)}")
         yield from transcribe_stream(proc.stdout, lm=lm, t0=t0)
     finally:
-        proc.terminate()
-        proc.wait(timeout=5)
+        if proc.poll() is None:
+            proc.terminate()
+            proc.wait(timeout=5)
 
 
 # ---------------------------------------------------------- external recognisers

@@ -1,0 +1,138 @@
+"""``stargazer listen``: offline speech -> utterance packets -> a live session's speech cues."""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from conftest import require_system, wait_for
+from stargazer.cues.cli_listen import Paced, utterance_packet
+from stargazer.cues.state import Utterance
+from stargazer.cues.udp import UdpCueSource
+
+
+def listen(*args, stdin=None):
+    return subprocess.Popen([sys.executable, "-m", "stargazer", "listen", *args], stdin=stdin,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=stdin is None)
+
+
+def test_paced_reads_hand_out_audio_no_faster_than_it_was_recorded():
+    now = [0.0]
+    slept = []
+
+    def sleep(s):
+        slept.append(s)
+        now[0] += s
+
+    data = bytes(range(256)) * 250  # 64000 bytes: 2 s of 16 kHz s16le
+    r = io.BufferedReader(Paced(io.BytesIO(data), 32000.0, clock=lambda: now[0], sleep=sleep), 4000)
+    got = b"".join(iter(lambda: r.read(3000), b""))
+    assert got == data
+    assert sum(slept) == pytest.approx(2.0, abs=1e-9) and now[0] == pytest.approx(2.0)
+
+
+def test_an_utterance_packet_is_what_the_session_input_reads():
+    src = UdpCueSource(json_port=None, kinect_port=None, mediapipe_port=None, speech_port=None, bind=False)
+    src.feed("json", utterance_packet(Utterance("take a closer look", 1.25, 2.5)), t=10.0)
+    assert src.stats["accepted"] == 1 and src.stats["dropped"] == 0
+    states = src.poll()
+    assert [u.text for s in states for u in s.utterances] == ["take a closer look"]
+    u = states[0].utterances[0]
+    assert u.end == pytest.approx(10.0) and u.end - u.start == pytest.approx(1.25)  # rebased to arrival
+
+
+def test_a_microphone_that_cannot_record_is_one_line_and_exit_2():
+    # without alsa-utils: 'arecord' not found; with it: no such capture device. Either way, no traceback.
+    p = listen("--device", "no_such_capture_device_xyz", "--no-send")
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 2, err
+    assert ("arecord" in err) and "Traceback" not in err
+
+
+@pytest.fixture(scope="module")
+def closer_wav(tmp_path_factory):
+    require_system("espeak-ng", "espeak-ng")
+    from stargazer.cues.mlbench import synthesise
+
+    return synthesise("take a closer look", tmp_path_factory.mktemp("speech") / "closer.wav")
+
+
+@pytest.mark.slow
+def test_raw_audio_on_stdin_is_heard_and_sent(closer_wav):
+    """The microphone's path (a raw 16 kHz s16le pipe, as `arecord` writes it) to a UDP input."""
+    from stargazer.cues.asr import read_wav
+    from stargazer.cues.speech import IntentClassifier
+
+    src = UdpCueSource(json_port=0, kinect_port=None, mediapipe_port=None, speech_port=None)
+    try:
+        pcm = np.concatenate([np.zeros(8000, np.int16), read_wav(closer_wav), np.zeros(16000, np.int16)])
+        p = listen("--raw", "-", "--to", f"127.0.0.1:{src.ports['json']}", stdin=subprocess.PIPE)
+        out, err = p.communicate(pcm.tobytes(), timeout=120)
+        assert p.returncode == 0, err
+        assert b"1 utterance heard, sent -> 127.0.0.1:" in err
+        heard = []
+        assert wait_for(lambda: heard.extend(u for s in src.poll() for u in s.utterances) or heard, 5)
+    finally:
+        src.close()
+    assert len(heard) == 1 and "closer look" in heard[0].text and out.decode().count("closer look") == 1
+    assert IntentClassifier.load_default().classify(heard[0].text) == "tight"
+
+
+@pytest.mark.slow
+def test_saying_take_a_closer_look_tightens_a_live_session(tmp_path, closer_wav):
+    """A live UDP session sees a steady instructor; `stargazer listen --wav` says the cue at its own
+    pace; the director answers with the tight framing."""
+    from stargazer.cues.udp import send_state
+    from stargazer.session.cli_run import resolve_tree
+    from stargazer.session.log import read_topics
+    from stargazer.session.session import SessionConfig, build_session
+    from stargazer.session.sources import UdpSource
+    from stargazer.sim.instructor import SimulatedInstructor
+    from stargazer.sim.scenario import Scenario
+
+    src = UdpSource(duration=7.0, json_port=0, kinect_port=None, mediapipe_port=None, speech_port=None)
+    port = src.udp.ports["json"]
+    cfg = SessionConfig(tree=str(resolve_tree("trees/stargazer.yaml")), out=tmp_path, video=False, timeline=False,
+                        progress=False, realtime=True, scenario_name=None)
+    session = build_session(cfg, source=src)
+    # the smoke instructor at work with both hands, before any pointing; its own lines taken out
+    pose = dataclasses.replace(SimulatedInstructor(Scenario.load("smoke"), seed=0).truth(1.0), utterances=())
+    stop = threading.Event()
+    said = {}
+
+    def sensors():
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            k = 0
+            while not stop.is_set():
+                send_state(sock, ("127.0.0.1", port), dataclasses.replace(pose, t=k / 30), seq=k)
+                k += 1
+                if k == 45:  # 1.5 s of steady work, then the instructor speaks
+                    said["t"] = session.t_now
+                    said["proc"] = listen("--wav", str(closer_wav), "--to", f"127.0.0.1:{port}")
+                time.sleep(1 / 30)
+
+    th = threading.Thread(target=sensors, daemon=True)
+    th.start()
+    try:
+        result = session.run()
+    finally:
+        stop.set()
+        th.join(5)
+    out, err = said["proc"].communicate(timeout=60)
+    assert said["proc"].returncode == 0, err
+    assert result.completed
+    rec = read_topics(tmp_path / "session.mcap")
+    heard = [(c["t"], u["text"]) for c in rec["/instructor"] for u in c.get("utterances", [])]
+    assert len(heard) == 1 and "closer look" in heard[0][1] and heard[0][0] > said["t"]
+    shots = rec["/director/shot"]
+    assert shots[0]["modifiers"]["framing"] == "normal"
+    tight = [s for s in shots if s["modifiers"]["framing"] == "tight"]
+    assert tight and heard[0][0] <= tight[0]["t"] <= heard[0][0] + 1.0, (heard, shots)
