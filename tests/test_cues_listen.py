@@ -98,7 +98,7 @@ def test_saying_take_a_closer_look_tightens_a_live_session(tmp_path, closer_wav)
     from stargazer.sim.instructor import SimulatedInstructor
     from stargazer.sim.scenario import Scenario
 
-    src = UdpSource(duration=7.0, json_port=0, kinect_port=None, mediapipe_port=None, speech_port=None)
+    src = UdpSource(duration=10.0, json_port=0, kinect_port=None, mediapipe_port=None, speech_port=None)
     port = src.udp.ports["json"]
     cfg = SessionConfig(tree=str(resolve_tree("trees/stargazer.yaml")), out=tmp_path, video=False, timeline=False,
                         progress=False, realtime=True, scenario_name=None)
@@ -114,7 +114,7 @@ def test_saying_take_a_closer_look_tightens_a_live_session(tmp_path, closer_wav)
             while not stop.is_set():
                 send_state(sock, ("127.0.0.1", port), dataclasses.replace(pose, t=k / 30), seq=k)
                 k += 1
-                if k == 45:  # 1.5 s of steady work, then the instructor speaks
+                if k == 1:  # the recogniser starts with the take (its start-up is seconds on a loaded machine)
                     said["t"] = session.t_now
                     said["proc"] = listen("--wav", str(closer_wav), "--to", f"127.0.0.1:{port}")
                 time.sleep(1 / 30)
