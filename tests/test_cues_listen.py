@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import io
+import shutil
 import socket
 import subprocess
 import sys
@@ -54,7 +55,12 @@ def test_a_microphone_that_cannot_record_is_one_line_and_exit_2():
     p = listen("--device", "no_such_capture_device_xyz", "--no-send")
     out, err = p.communicate(timeout=60)
     assert p.returncode == 2, err
-    assert ("arecord" in err) and "Traceback" not in err
+    last = err.strip().splitlines()[-1]  # the reason, on one line, after "listening to ..."
+    assert "Traceback" not in err and len(err.strip().splitlines()) <= 2
+    if shutil.which("arecord"):  # alsa-utils, but no such device: arecord's own reason
+        assert "arecord could not record from no_such_capture_device_xyz" in last and "audio open error" in last
+    else:
+        assert "'arecord' not found" in last and "alsa-utils" in last
 
 
 @pytest.fixture(scope="module")

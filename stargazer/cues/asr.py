@@ -162,9 +162,10 @@ def microphone(*, device: str | None = None, lm: str | Path = "instructor", t0: 
         except subprocess.TimeoutExpired:
             pass
         else:
-            err = proc.stderr.read().decode(errors="replace").strip()
+            lines = [ln.strip() for ln in proc.stderr.read().decode(errors="replace").splitlines() if ln.strip()]
+            # ALSA explains itself over many lines; arecord's own last line says what failed
             raise RuntimeError(f"arecord could not record{' from ' + device if device else ''}: "
-                               f"{err or 'exit code ' + str(proc.returncode)}")
+                               f"{lines[-1] if lines else 'exit code ' + str(proc.returncode)}")
         yield from transcribe_stream(proc.stdout, lm=lm, t0=t0)
     finally:
         if proc.poll() is None:

@@ -105,6 +105,11 @@ def run(args) -> int:
 
     stream, close = _stream(args)
     if stream is None:
+        import shutil
+
+        if shutil.which("arecord") is None:
+            raise UserError("stargazer listen: 'arecord' not found: install the Debian package 'alsa-utils' for "
+                            "microphone input; or give --wav FILE / --raw -")
         heard = microphone(device=args.device, lm=args.lm)
         close = heard.close
     else:
