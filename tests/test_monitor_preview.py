@@ -36,7 +36,7 @@ def test_sim_preview_draws_the_robot_camera_and_zooms_like_a_centre_crop(pose):
     p = Preview(size=SIZE, clock=lambda: clock[0])
     try:
         assert p.render() is None  # no joints yet: nothing to draw
-        q = np.asarray(NEUTRAL_Q, float)
+        q = np.array(NEUTRAL_Q, float)
         p.robot(q)
         p.instructor(pose.to_dict())
         wide = p.render()
@@ -100,7 +100,7 @@ def test_monitor_node_serves_a_preview_from_robot_state_instructor_and_plan(pose
         assert wait_for(lambda: node._started, 20)
         url = node.server.url
         assert httpx.get(url + "frame.jpg").status_code == 204  # nothing on the bus yet
-        q = np.asarray(NEUTRAL_Q, float)
+        q = np.array(NEUTRAL_Q, float)
         bus.publish("robot/state", {"t": 0.0, "q": q.tolist(), "dq": [0.0] * 7, "stopped": False})
         bus.publish("instructor", {**pose.to_dict(), "seq": 1})
         bus.publish("shot", {"t": 0.0, "shot": "follow_hands", "kind": "action",

@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 import pinocchio as pin
 
 from stargazer.robot.kinematics import NEUTRAL_Q, CameraMount, PandaKinematics
@@ -65,3 +66,13 @@ def test_custom_mount_moves_the_camera():
     k = PandaKinematics(CameraMount(translation=(0.0, 0.0, 0.2), tilt=0.0, yaw=0.0, roll=0.0))
     T8, Tc = k.frame_pose(NEUTRAL_Q, "panda_link8"), k.camera_pose(NEUTRAL_Q)
     np.testing.assert_allclose(Tc[:3, 3], T8[:3, 3] + 0.2 * T8[:3, 2], atol=1e-12)
+
+
+def test_the_shared_neutral_configuration_cannot_be_changed_in_place():
+    # every stage starts from it; a test that once moved "its" copy in place shifted every
+    # later planner test in the same process
+    with pytest.raises(ValueError, match="read-only"):
+        NEUTRAL_Q[0] += 0.2
+    q = np.array(NEUTRAL_Q)
+    q[0] += 0.2
+    assert q[0] != NEUTRAL_Q[0]

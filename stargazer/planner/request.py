@@ -53,6 +53,11 @@ class OrbitSpec:
     direction: int = 1  # +1 counter-clockwise seen from above, -1 clockwise
 
 
+def fov_at(zoom: float) -> float:
+    """Horizontal field of view (rad) of the camera at digital ``zoom`` (1 = ``BASE_FOV_DEG``)."""
+    return 2.0 * math.atan(math.tan(math.radians(BASE_FOV_DEG) / 2.0) / max(zoom, 1e-6))
+
+
 @dataclass(frozen=True)
 class Sphere:
     center: np.ndarray
@@ -90,7 +95,7 @@ class CameraRequest:
     @property
     def fov(self) -> float:
         """Horizontal field of view (rad) after zoom."""
-        return 2.0 * math.atan(math.tan(math.radians(BASE_FOV_DEG) / 2.0) / max(self.zoom, 1e-6))
+        return fov_at(self.zoom)
 
     def desired_distance(self) -> float:
         """Distance at which ``subject_size`` spans ``frame_fraction`` of the width, or ``distance``."""

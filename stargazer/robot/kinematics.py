@@ -27,6 +27,7 @@ ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
 
 #: the prototype's recovery configuration; a good, well-conditioned start pose
 NEUTRAL_Q = np.array([-0.0912, 0.2390, 0.1224, -2.0232, -0.0508, 2.5641, 0.8076])
+NEUTRAL_Q.setflags(write=False)  # shared by every stage: copy it (np.array(NEUTRAL_Q)) to change it
 
 
 def _share_dir() -> Path:

@@ -688,7 +688,7 @@ class RobotNode:
         self.backend = backend
         self.cfg = config or RobotConfig()
         self.kin = kin or default_kinematics()
-        self.q0 = np.asarray(NEUTRAL_Q if q0 is None else q0, float)
+        self.q0 = np.array(NEUTRAL_Q if q0 is None else q0, float)
         self.out = Path(out) if out else None
         self.quiet = quiet
         self._lock = threading.Lock()

@@ -119,12 +119,13 @@ class Preview:
             from ..robot.pybullet_backend import PyBulletBackend
 
             self._backend = PyBulletBackend(render_size=self.size)
-        from .session import _fov_deg
+        from ..planner.request import fov_at
 
         self._backend.start(q)
         if state is not None:
             self._backend.set_instructor(state)
-        return self._backend.render(fov_deg=_fov_deg(self._eased_zoom()), width=self.size[0], height=self.size[1])
+        fov = math.degrees(fov_at(self._eased_zoom()))
+        return self._backend.render(fov_deg=fov, width=self.size[0], height=self.size[1])
 
     def _camera_picture(self) -> np.ndarray | None:
         if self._camera is None:

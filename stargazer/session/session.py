@@ -113,9 +113,9 @@ class SessionResult:
 
 
 def _fov_deg(zoom: float) -> float:
-    from ..planner.request import BASE_FOV_DEG
+    from ..planner.request import fov_at
 
-    return math.degrees(2.0 * math.atan(math.tan(math.radians(BASE_FOV_DEG) / 2.0) / max(zoom, 1e-6)))
+    return math.degrees(fov_at(zoom))
 
 
 def _finite_state(state):

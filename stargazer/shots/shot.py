@@ -28,7 +28,7 @@ import numpy as np
 
 from ..cues.cueset import Cues
 from ..errors import Location, did_you_mean
-from ..planner.request import BASE_FOV_DEG, CameraRequest, OrbitSpec, Sphere, Weights
+from ..planner.request import CameraRequest, OrbitSpec, Sphere, Weights, fov_at
 
 #: shot kinds the monitor, timeline and scenarios know (icons, expected shots)
 KINDS: dict[str, str] = {
@@ -243,8 +243,7 @@ def _rotate(v: np.ndarray, angle: float) -> np.ndarray:
 
 def distance_for(size: float, fraction: float, zoom: float = 1.0) -> float:
     """Camera distance at which ``size`` spans ``fraction`` of the frame width at ``zoom``."""
-    half = math.atan(math.tan(math.radians(BASE_FOV_DEG) / 2.0) / zoom)
-    return size / (2.0 * fraction * math.tan(half))
+    return size / (2.0 * fraction * math.tan(fov_at(zoom) / 2.0))
 
 
 def estimate_velocity(memory: dict, key: str, t: float, p: np.ndarray) -> np.ndarray:
@@ -344,7 +343,7 @@ class Shot:
             distance = self.distance * dscale
         else:
             distance = distance_for(size, self.fraction, self.zoom) * dscale
-        fraction = size / (2.0 * distance * math.tan(math.atan(math.tan(math.radians(BASE_FOV_DEG) / 2.0) / zoom)))
+        fraction = size / (2.0 * distance * math.tan(fov_at(zoom) / 2.0))
 
         look_dir = self._look_dir(cues, subject, ctx.memory)
         if look_dir is None:
