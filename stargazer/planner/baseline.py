@@ -40,6 +40,8 @@ from .request import CameraRequest, PlannerInput, PlanResult
 ORIGIN = np.array([0.0, 0.0, 0.333])
 BOUNDS = [(-math.pi / 10, 0.4 * math.pi), (-0.4 * math.pi, 0.4 * math.pi), (0.36, 0.66)]
 DOWN = np.array([0.0, 0.0, -1.0])
+ORIGIN.setflags(write=False)  # module constants, shared: never changed in place
+DOWN.setflags(write=False)
 
 
 def polar_to_cartesian(z) -> np.ndarray:

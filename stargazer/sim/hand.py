@@ -35,6 +35,8 @@ _PHALANX = {"index": (0.040, 0.024, 0.020), "middle": (0.045, 0.028, 0.021),
             "ring": (0.041, 0.026, 0.020), "pinky": (0.032, 0.019, 0.018)}
 _FLEX = np.radians([85.0, 105.0, 70.0])  # MCP, PIP, DIP flexion at curl 1
 _THUMB_CMC = np.array([0.028, 0.022, 0.0])
+_FLEX.setflags(write=False)
+_THUMB_CMC.setflags(write=False)
 _THUMB_LEN = (0.036, 0.031, 0.026)
 
 
