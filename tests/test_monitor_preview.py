@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import threading
 
 import cv2
@@ -88,7 +89,9 @@ def test_camera_preview_shows_the_camera_cropped_by_the_zoom(tmp_path):
 
 
 
-def test_monitor_node_serves_a_preview_from_robot_state_instructor_and_plan(pose):
+@contextlib.contextmanager
+def running_monitor_node():
+    """(bus, node, heartbeats) with the node's loop and preview running in a thread."""
     bus = LocalBus()
     node = MonitorNode(bus, quiet=True, preview_fps=20.0, size=SIZE)
     stop = threading.Event()
@@ -98,6 +101,15 @@ def test_monitor_node_serves_a_preview_from_robot_state_instructor_and_plan(pose
     th.start()
     try:
         assert wait_for(lambda: node._started, 20)
+        yield bus, node, beats
+    finally:
+        stop.set()
+        th.join(10)
+    assert not th.is_alive()
+
+
+def test_monitor_node_serves_a_preview_from_robot_state_instructor_and_plan(pose):
+    with running_monitor_node() as (bus, node, beats):
         url = node.server.url
         assert httpx.get(url + "frame.jpg").status_code == 204  # nothing on the bus yet
         q = np.array(NEUTRAL_Q, float)
@@ -121,10 +133,18 @@ def test_monitor_node_serves_a_preview_from_robot_state_instructor_and_plan(pose
         bus.publish("robot/state", {"t": 0.2, "q": q.tolist(), "dq": [0.0] * 7, "stopped": False})
         assert wait_for(lambda: node.preview.frames > n, 20)
         assert wait_for(lambda: any(b.get("preview") == "sim" and b.get("preview_frames", 0) >= 2 for b in beats), 20)
-    finally:
-        stop.set()
-        th.join(10)
-    assert not th.is_alive()
+
+
+def test_without_a_robot_node_the_plans_pose_the_preview_and_robot_state_wins_when_it_comes():
+    q_plan, q_robot = np.array(NEUTRAL_Q, float), np.array(NEUTRAL_Q, float)
+    q_plan[0] += 0.3
+    with running_monitor_node() as (bus, node, _):
+        bus.publish("plan", {"t": 0.0, "seq": 1, "q": q_plan.tolist(), "dq": [0.0] * 7, "dt": 0.1})
+        assert wait_for(lambda: node.preview.frames >= 1, 20)  # a director and sensors alone: still a picture
+        assert np.array_equal(node.preview._q, q_plan)
+        bus.publish("robot/state", {"t": 0.1, "q": q_robot.tolist(), "dq": [0.0] * 7, "stopped": False})
+        bus.publish("plan", {"t": 0.1, "seq": 2, "q": q_plan.tolist(), "dq": [0.0] * 7, "dt": 0.1})
+        assert np.array_equal(node.preview._q, q_robot)  # the arm's own state, not the plan
 
 
 class RecordingMonitor:

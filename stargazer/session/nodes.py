@@ -928,7 +928,8 @@ class MonitorNode:
 
     Its camera preview is drawn here (:class:`~stargazer.session.preview.Preview`), since the
     director node has no camera: by default a local simulated workcell posed from
-    ``robot/state`` and the sensed ``instructor``, zoomed by each ``plan``'s ``zoom``; with
+    ``robot/state`` (or, with no robot node, the plans' joints) and the sensed ``instructor``,
+    zoomed by each ``plan``'s ``zoom``; with
     ``camera=SRC`` a real camera's picture; ``preview=False`` for none.  It renders only when
     something changed, at most ``preview_fps`` times a second.
     """
@@ -949,6 +950,7 @@ class MonitorNode:
 
             self.preview = Preview(size=size, camera=camera)
         self.preview_fps = float(preview_fps)
+        self._state_seen = -math.inf
         self.heartbeat = Heartbeat(bus, "monitor", extra=self._hb)
         self._started = False
         for kind in self.KINDS:
@@ -970,14 +972,22 @@ class MonitorNode:
         except (ValueError, TypeError):
             self.stats["dropped_malformed"] += 1
 
+    #: seconds without ``robot/state`` after which the plans' own joints pose the preview
+    #: (a director and sensors run without a robot node)
+    state_timeout = 0.5
+
     def _on_preview_input(self, topic: str, msg: dict) -> None:
         try:
             if topic == "robot/state":
                 self.preview.robot(msg["q"])
+                self._state_seen = time.monotonic()
             elif topic == "instructor":
                 self.preview.instructor(msg)
-            elif msg.get("zoom") is not None:  # plan
-                self.preview.zoom(msg["zoom"])
+            else:  # plan
+                if msg.get("zoom") is not None:
+                    self.preview.zoom(msg["zoom"])
+                if time.monotonic() - self._state_seen > self.state_timeout:
+                    self.preview.robot(msg["q"])
         except (KeyError, TypeError, ValueError):
             self.stats["dropped_malformed"] += 1
 
