@@ -142,3 +142,21 @@ def test_saying_take_a_closer_look_tightens_a_live_session(tmp_path, closer_wav)
     assert shots[0]["modifiers"]["framing"] == "normal"
     tight = [s for s in shots if s["modifiers"]["framing"] == "tight"]
     assert tight and heard[0][0] <= tight[0]["t"] <= heard[0][0] + 1.0, (heard, shots)
+
+
+@pytest.mark.slow
+def test_streamed_latency_counts_the_closing_silence_and_the_decoding(closer_wav, tmp_path):
+    """`bench cues`' figure for `stargazer listen`: end of speech -> utterance out, as if live."""
+    from test_cues_asr import _write_wav
+
+    from stargazer.cues.asr import SAMPLE_RATE, read_wav
+    from stargazer.cues.mlbench import streamed_latency
+
+    lat = streamed_latency(closer_wav)
+    assert 0.2 < lat < 1.5  # the segmenter needs some trailing silence; decoding is fast
+    # a second of silence before the speech moves the speech, not the latency
+    _write_wav(tmp_path / "later.wav", np.concatenate([np.zeros(SAMPLE_RATE, np.int16), read_wav(closer_wav)]),
+               SAMPLE_RATE)
+    assert streamed_latency(tmp_path / "later.wav") == pytest.approx(lat, abs=0.15)
+    _write_wav(tmp_path / "silent.wav", np.zeros(SAMPLE_RATE, np.int16), SAMPLE_RATE)
+    assert streamed_latency(tmp_path / "silent.wav") is None  # nothing said, nothing to time

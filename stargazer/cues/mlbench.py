@@ -15,6 +15,7 @@ P 90.0 % R 87.8 %, high P 94.1 % R 88.9 %, 2.4 s from speech to intent, cloud se
 
 from __future__ import annotations
 
+import io
 import os
 import re
 import shutil
@@ -216,8 +217,44 @@ def asr_figures(sentences=ASR_SENTENCES, lms=("instructor", "general")) -> dict:
             rows.append(_row(f"word accuracy ({lm} LM)", None, 1 - errs / n, f"WER {errs / n:.2f}"))
             rows.append(_row(f"intent accuracy, speech ({lm} LM)", None, ok / len(sentences),
                              f"{secs:.2f} s decode per sentence"))
+        lat = [streamed_latency(w) for w in wavs]
+        lat = [x for x in lat if x is not None]
+        out["listen_latency_s"] = {"p50": float(np.median(lat)), "max": float(np.max(lat)), "n": len(lat)}
+        rows.append(_row("end of speech -> utterance, streamed (s)", None, float(np.median(lat)),
+                         f"median of {len(lat)}, max {np.max(lat):.2f} s (`stargazer listen`)"))
     out["rows"] = rows
     return out
+
+
+class _Counting:
+    """A byte stream that remembers how much was read, and when."""
+
+    def __init__(self, data: bytes):
+        self._buf, self.pos, self.t_read = io.BytesIO(data), 0, None
+
+    def read(self, n: int = -1) -> bytes:
+        out = self._buf.read(n)
+        self.pos += len(out)
+        self.t_read = time.perf_counter()
+        return out
+
+
+def streamed_latency(wav, lm: str = "instructor") -> float | None:
+    """Seconds from the end of speech in ``wav`` to its utterance leaving the recogniser, when the
+    audio arrives in real time (as from a microphone): the audio the segmenter needs after the
+    speech to close the segment, plus the decoding time. None if nothing was heard."""
+    from .asr import SAMPLE_RATE, read_wav, transcribe_stream
+
+    pcm = read_wav(wav)
+    loud = np.nonzero(np.abs(pcm.astype(np.int32)) > 300)[0]
+    if not len(loud):
+        return None
+    end_of_speech = (loud[-1] + 1) / SAMPLE_RATE
+    stream = _Counting(np.concatenate([pcm, np.zeros(2 * SAMPLE_RATE, np.int16)]).tobytes())
+    last = None
+    for _ in transcribe_stream(stream, lm=lm):  # the last utterance is the one that ends with the speech
+        last = stream.pos / (2 * SAMPLE_RATE) + (time.perf_counter() - stream.t_read)
+    return None if last is None else last - end_of_speech
 
 
 def table(figs: dict) -> list[str]:
