@@ -929,9 +929,9 @@ class MonitorNode:
     Its camera preview is drawn here (:class:`~stargazer.session.preview.Preview`), since the
     director node has no camera: by default a local simulated workcell posed from
     ``robot/state`` (or, with no robot node, the plans' joints) and the sensed ``instructor``,
-    zoomed by each ``plan``'s ``zoom``; with
-    ``camera=SRC`` a real camera's picture; ``preview=False`` for none.  It renders only when
-    something changed, at most ``preview_fps`` times a second.
+    zoomed by each ``plan``'s ``zoom``; with ``camera=SRC`` a real camera's picture;
+    ``preview=False`` for none.  It renders only when something changed, at most
+    ``preview_fps`` times a second.
     """
 
     KINDS = ("tick", "shot", "cues", "tree", "event")
@@ -988,7 +988,7 @@ class MonitorNode:
                     self.preview.zoom(msg["zoom"])
                 if time.monotonic() - self._state_seen > self.state_timeout:
                     self.preview.robot(msg["q"])
-        except (KeyError, TypeError, ValueError):
+        except (KeyError, TypeError, ValueError, AttributeError):
             self.stats["dropped_malformed"] += 1
 
     def _preview_loop(self, stop: threading.Event) -> None:
