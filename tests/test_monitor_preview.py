@@ -147,11 +147,12 @@ def test_without_a_robot_node_the_plans_pose_the_preview_and_robot_state_wins_wh
         assert np.array_equal(node.preview._q, q_robot)  # the arm's own state, not the plan
 
 
-class RecordingMonitor:
-    """A session monitor that keeps what it is sent."""
+class PageMonitor:
+    """A session monitor that shows pictures (like MonitorServer) and keeps what it is sent."""
 
-    def __init__(self, wants_frames):
-        self.wants_frames = wants_frames
+    wants_frames = True
+
+    def __init__(self):
         self.kinds = []
 
     def publish(self, kind, data):
@@ -161,13 +162,21 @@ class RecordingMonitor:
         return []
 
 
-@pytest.mark.parametrize("wants", [True, False])
-def test_a_session_renders_preview_frames_only_for_a_monitor_that_shows_them(tmp_path, wants):
-    """The director node's monitor is the bus (BusMonitor.wants_frames False): its session must not
-    spend a render and a JPEG on every other frame only for the bus to drop them."""
+@pytest.mark.parametrize("where", ["page", "bus"])
+def test_a_session_renders_preview_frames_only_for_a_monitor_that_shows_them(tmp_path, where):
+    """The director node's monitor is the bus (BusMonitor): its session must not spend a render
+    and a JPEG on every other frame only for the bus to drop them."""
     from stargazer.session.session import SessionConfig, build_session
 
-    mon = RecordingMonitor(wants)
+    kinds = []
+    if where == "page":
+        mon = PageMonitor()
+        kinds = mon.kinds
+    else:
+        bus = LocalBus()
+        for topic in ("tick", "shot", "cues", "tree", "event", "frame"):
+            bus.subscribe(topic, lambda t, m: kinds.append(t))
+        mon = BusMonitor(bus)
     cfg = SessionConfig(tree="trees/stargazer.yaml", out=tmp_path, video=False, timeline=False, progress=False,
                         duration=1.0, scenario_name="smoke")
     sess = build_session(cfg, monitor=mon)
@@ -175,10 +184,8 @@ def test_a_session_renders_preview_frames_only_for_a_monitor_that_shows_them(tmp
     inner = sess.backend.render
     sess.backend.render = lambda *a, **k: renders.append(1) or inner(*a, **k)
     sess.run()
-    assert mon.kinds.count("tick") >= 25 and mon.kinds.count("shot") >= 1
-    if wants:
-        assert mon.kinds.count("frame") >= 5 and len(renders) >= 5
+    assert kinds.count("tick") >= 25 and kinds.count("shot") >= 1
+    if where == "page":
+        assert kinds.count("frame") >= 5 and len(renders) >= 5
     else:
-        assert "frame" not in mon.kinds and renders == []
-    assert BusMonitor.wants_frames is False
-    assert MonitorNode(LocalBus(), quiet=True, preview=False).preview is None
+        assert "frame" not in kinds and renders == []
