@@ -29,8 +29,13 @@ import time
 
 import numpy as np
 
-#: seconds for the simulated view's zoom to reach 63 % of a new level (the session's ``zoom_tau``)
+#: seconds for a rendered view's zoom to reach 63 % of a new level (``SessionConfig.zoom_tau``)
 ZOOM_TAU = 0.4
+
+
+def ease_zoom(zoom: float, target: float, dt: float, tau: float = ZOOM_TAU) -> float:
+    """The rendered zoom ``dt`` seconds on, easing exponentially from ``zoom`` to ``target``."""
+    return zoom + (target - zoom) * (1.0 - math.exp(-dt / max(tau, 1e-6)))
 
 
 class Preview:
@@ -103,7 +108,7 @@ class Preview:
         now = self.clock()
         dt = 0.0 if self._zoom_t is None else max(now - self._zoom_t, 0.0)
         self._zoom_t = now
-        self._zoom += (self._zoom_target - self._zoom) * (1.0 - math.exp(-dt / ZOOM_TAU))
+        self._zoom = ease_zoom(self._zoom, self._zoom_target, dt)
         if abs(self._zoom - self._zoom_target) < 1e-3:
             self._zoom = self._zoom_target
         return self._zoom

@@ -45,6 +45,7 @@ import numpy as np
 from .batch_limits import BatchLimitMonitor
 from .log import SessionLog
 from .metrics import compute_metrics
+from .preview import ZOOM_TAU, ease_zoom
 from .progress import Progress
 from .watchdog import KeepOut, Watchdog, WatchdogConfig
 
@@ -73,7 +74,7 @@ class SessionConfig:
     keepout_hands: float = 0.08
     settle_tolerance: float = 0.05
     #: time constant (s) of the eased digital zoom
-    zoom_tau: float = 0.4
+    zoom_tau: float = ZOOM_TAU
     timeline: bool = True
     progress: bool = True
     monitor_port: int | None = None
@@ -510,8 +511,7 @@ class Session:
             self._emit("/instructor/truth", truth_d)
         req = self._request
         target_zoom = float(getattr(req, "zoom", 1.0) or 1.0)
-        a = 1.0 - math.exp(-(1.0 / self.cfg.fps) / max(self.cfg.zoom_tau, 1e-6))
-        self._zoom += (target_zoom - self._zoom) * a
+        self._zoom = ease_zoom(self._zoom, target_zoom, 1.0 / self.cfg.fps, self.cfg.zoom_tau)
         fov = _fov_deg(self._zoom)
         info = self._overlay_info()
         if self.recorder is not None or self.render_worker is not None:
