@@ -133,10 +133,13 @@ def transcribe_stream(stream: BinaryIO, *, lm: str | Path = "instructor", t0: fl
 
 def transcribe_pcm(samples: np.ndarray, *, lm: str | Path = "instructor", t0: float = 0.0) -> list[Utterance]:
     """int16 samples at 16 kHz -> Utterances."""
-    pcm = np.asarray(samples, np.int16)
-    # pad half a second of silence so the segmenter closes a segment that runs to the end
-    pcm = np.concatenate([pcm, np.zeros(SAMPLE_RATE // 2, np.int16)])
+    pcm = with_closing_silence(samples)
     return list(transcribe_stream(io.BytesIO(pcm.tobytes()), lm=lm, t0=t0))
+
+
+def with_closing_silence(samples: np.ndarray) -> np.ndarray:
+    """int16 samples + half a second of silence, so the segmenter closes a segment that runs to the end."""
+    return np.concatenate([np.asarray(samples, np.int16), np.zeros(SAMPLE_RATE // 2, np.int16)])
 
 
 def transcribe_wav(path: str | Path, *, lm: str | Path = "instructor", t0: float = 0.0) -> list[Utterance]:
@@ -147,7 +150,9 @@ def transcribe_wav(path: str | Path, *, lm: str | Path = "instructor", t0: float
 def microphone(*, device: str | None = None, lm: str | Path = "instructor", t0: float = 0.0) -> Iterator[Utterance]:
     """Utterances from a live microphone, via ALSA's ``arecord`` (Debian package alsa-utils).
 
-    Stops when the generator is closed.  Times are seconds since recording started + ``t0``.
+    Raises ``RuntimeError`` at once, before any audio, when ``arecord`` is missing or cannot
+    record (no device, busy device, bad name).  The utterances stop when the returned generator
+    is closed.  Times are seconds since recording started + ``t0``.
     """
     exe = shutil.which("arecord")
     if exe is None:
@@ -157,15 +162,17 @@ def microphone(*, device: str | None = None, lm: str | Path = "instructor", t0: 
         cmd += ["-D", device]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
-        try:
-            proc.wait(timeout=0.3)  # no device, busy device, bad name: arecord exits at once
-        except subprocess.TimeoutExpired:
-            pass
-        else:
-            lines = [ln.strip() for ln in proc.stderr.read().decode(errors="replace").splitlines() if ln.strip()]
-            # ALSA explains itself over many lines; arecord's own last line says what failed
-            raise RuntimeError(f"arecord could not record{' from ' + device if device else ''}: "
-                               f"{lines[-1] if lines else 'exit code ' + str(proc.returncode)}")
+        proc.wait(timeout=0.3)  # a device it cannot open: arecord exits at once
+    except subprocess.TimeoutExpired:
+        return _recorded(proc, lm, t0)
+    lines = [ln.strip() for ln in proc.stderr.read().decode(errors="replace").splitlines() if ln.strip()]
+    # ALSA explains itself over many lines; arecord's own last line says what failed
+    raise RuntimeError(f"arecord could not record{' from ' + device if device else ''}: "
+                       f"{lines[-1] if lines else 'exit code ' + str(proc.returncode)}")
+
+
+def _recorded(proc: subprocess.Popen, lm, t0: float) -> Iterator[Utterance]:
+    try:
         yield from transcribe_stream(proc.stdout, lm=lm, t0=t0)
     finally:
         if proc.poll() is None:

@@ -81,15 +81,11 @@ def utterance_packet(u) -> bytes:
 
 def _stream(args):
     """(a raw 16 kHz s16le byte stream, a closer) for --wav/--raw; (None, None) for the microphone."""
-    from .asr import SAMPLE_RATE, read_wav
+    from .asr import SAMPLE_RATE, read_wav, with_closing_silence
 
     bps = 2 * SAMPLE_RATE
     if args.wav:
-        import numpy as np
-
-        pcm = read_wav(args.wav)
-        pcm = np.concatenate([pcm, np.zeros(SAMPLE_RATE // 2, np.int16)])  # close a segment at the end
-        raw = io.BytesIO(pcm.tobytes())
+        raw = io.BytesIO(with_closing_silence(read_wav(args.wav)).tobytes())
         return (raw if args.fast else io.BufferedReader(Paced(raw, bps), 4096)), raw.close
     if args.raw:
         f = sys.stdin.buffer if args.raw == "-" else open(args.raw, "rb")
@@ -105,12 +101,10 @@ def run(args) -> int:
 
     stream, close = _stream(args)
     if stream is None:
-        import shutil
-
-        if shutil.which("arecord") is None:
-            raise UserError("stargazer listen: 'arecord' not found: install the Debian package 'alsa-utils' for "
-                            "microphone input; or give --wav FILE / --raw -")
-        heard = microphone(device=args.device, lm=args.lm)
+        try:
+            heard = microphone(device=args.device, lm=args.lm)
+        except RuntimeError as err:  # no arecord, no device: before anything is printed
+            raise UserError(f"stargazer listen: {err}; or give --wav FILE / --raw -") from None
         close = heard.close
     else:
         heard = transcribe_stream(stream, lm=args.lm)
@@ -127,8 +121,6 @@ def run(args) -> int:
             n += 1
             if not args.quiet:
                 print(f"{u.start:8.2f}-{u.end:.2f} s  \"{u.text}\"", flush=True)
-    except RuntimeError as err:  # the microphone: no arecord, no device
-        raise UserError(f"stargazer listen: {err}; or give --wav FILE / --raw -") from None
     finally:
         close()
         if sock is not None:
