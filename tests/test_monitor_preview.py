@@ -88,7 +88,6 @@ def test_camera_preview_shows_the_camera_cropped_by_the_zoom(tmp_path):
         p.close()
 
 
-
 @contextlib.contextmanager
 def running_monitor_node():
     """(bus, node, heartbeats) with the node's loop and preview running in a thread."""

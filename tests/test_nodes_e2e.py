@@ -19,12 +19,10 @@ SCENARIO, DURATION = "smoke", 7.0
 TICK = 1.0 / 30.0
 
 
-
 def node(role, *args, log):
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     return subprocess.Popen([sys.executable, "-m", "stargazer", "node", role, *args], stdout=log, stderr=subprocess.STDOUT,
                             env=env)
-
 
 
 def stop_all(procs):

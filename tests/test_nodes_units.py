@@ -207,7 +207,6 @@ def test_monitor_node_serves_bus_messages_and_publishes_its_controls():
         th.join(10)
 
 
-
 def test_node_command_reports_bad_input_without_a_traceback(capsys):
     from stargazer.cli import main
 

@@ -8,8 +8,6 @@ from conftest import free_port, wait_for
 from stargazer.session.transport import LocalBus, ZenohBus, decode, encode
 
 
-
-
 def test_encode_handles_numpy_and_decode_rejects_non_objects():
     msg = decode(encode({"q": np.arange(3.0), "n": np.int64(2), "ok": np.bool_(True)}))
     assert msg == {"q": [0.0, 1.0, 2.0], "n": 2, "ok": True}
