@@ -8,10 +8,10 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import SHARED
+from stargazer.cues.train_pointing import DEFAULT_CSV
 from stargazer.cues.pointing import PointingClassifier, mirror, normalise, read_pointing_csv
 
-CSV = SHARED / "data" / "hand_landmarks" / "pointing.csv"
+CSV = DEFAULT_CSV  # bundled in the package (no ../shared at test time)
 
 
 @pytest.fixture(scope="module")

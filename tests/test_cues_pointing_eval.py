@@ -6,10 +6,10 @@ import json
 
 import pytest
 
-from conftest import SHARED
+from stargazer.cues.train_pointing import DEFAULT_CSV
 from stargazer.cli import main
 
-CSV = SHARED / "data" / "hand_landmarks" / "pointing.csv"
+CSV = DEFAULT_CSV  # bundled in the package (no ../shared at test time)
 HEADER = "label," + ",".join(f"x{i},y{i}" for i in range(21))
 
 

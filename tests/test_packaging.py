@@ -25,6 +25,23 @@ def test_wheel_carries_trees_shots_scenarios_models_and_monitor(tmp_path):
     for f in ("stargazer/sim/scenarios/lego.yaml", "stargazer/cues/detectors.yaml", "stargazer/session/monitor_static/index.html"):
         assert f in names
     assert any(n.startswith("stargazer/cues/models/pointing") for n in names)
+    for f in ("stargazer/cues/data/hand_landmarks/pointing.csv", "stargazer/cues/data/hand_landmarks/LICENSE"):
+        assert f in names
+
+
+def test_nothing_in_the_project_reads_the_developers_shared_folder():
+    """Users clone without the developers' shared folder beside the repo: no code, test or tool may reach for it."""
+    import re
+
+    pattern = re.compile(r"""(\.\./shared|parents?\[?\d*\]?\s*\.?\s*(parent\s*)?/\s*["']shared["'])""")
+    hits = []
+    for folder in ("stargazer", "tests", "tools"):
+        for path in (ROOT / folder).rglob("*"):
+            if path.suffix in (".py", ".sh", ".yaml", ".toml") and path.is_file():
+                for n, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
+                    if pattern.search(line.split("#", 1)[0]):  # comments may name it
+                        hits.append(f"{path.relative_to(ROOT)}:{n}: {line.strip()}")
+    assert not hits, "\n".join(hits)
 
 
 def test_bundled_dir_falls_back_to_the_installed_share_folder(tmp_path, monkeypatch):

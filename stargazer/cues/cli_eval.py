@@ -2,7 +2,7 @@
 
 ::
 
-    stargazer eval pointing ../shared/data/hand_landmarks/pointing.csv
+    stargazer eval pointing stargazer/cues/data/hand_landmarks/pointing.csv
     {"precision": 0.998, "recall": 0.99, "f1": 0.994, "threshold": 0.85,
      "confusion": {"tp": ..., "fp": ..., "fn": ..., "tn": ...}, "rows": 4101}
     stargazer eval speech sentences.tsv        # header: label<TAB>sentence (family optional)

@@ -21,7 +21,7 @@ from pathlib import Path
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="model", metavar="MODEL", required=True)
     p = sub.add_parser("pointing", help="train the pointing classifier (torch MLP on hand landmarks)")
-    p.add_argument("--csv", metavar="FILE", help="landmark CSV (default: ../shared/data/hand_landmarks/pointing.csv)")
+    p.add_argument("--csv", metavar="FILE", help="landmark CSV (default: the bundled stargazer/cues/data/hand_landmarks/pointing.csv)")
     p.add_argument("--out", metavar="PATH", help="weights to write (default: the shipped stargazer/cues/models/pointing.npz)")
     p.add_argument("--folds", type=int, default=5, help="cross-validation folds (default 5)")
     p.add_argument("--seed", type=int, default=0)

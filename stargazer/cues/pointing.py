@@ -186,7 +186,7 @@ CSV_COLUMNS: tuple[str, ...] = ("label",) + tuple(f"{a}{i}" for i in range(21) f
 
 
 def read_pointing_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """Read a landmark CSV (format of ``shared/data/hand_landmarks/pointing.csv``).
+    """Read a landmark CSV (format of the bundled ``stargazer/cues/data/hand_landmarks/pointing.csv``).
 
     Returns ``(Xn (N, 21, 2) normalised landmarks, y (N,) 0/1)``.  Any problem (missing or
     extra columns, a label other than 0/1, a non-numeric or non-finite value, a row with the

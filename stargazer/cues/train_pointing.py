@@ -32,7 +32,8 @@ import numpy as np
 
 from .pointing import N_FEATURES, DEFAULT_WEIGHTS, PointingClassifier, features, mirror, normalise
 
-DEFAULT_CSV = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "hand_landmarks" / "pointing.csv"
+#: 4,101 real MediaPipe hand-landmark samples (Apache-2.0 public gesture data; licence beside it)
+DEFAULT_CSV = Path(__file__).resolve().parent / "data" / "hand_landmarks" / "pointing.csv"
 TARGET_PRECISION = 0.97
 TARGET_RECALL = 0.95
 PAPER_THRESHOLD = 0.85
