@@ -14,10 +14,10 @@ TARGETS: dict[str, tuple[str, str]] = {
     "planner": ("stargazer.planner.bench", "receding-horizon planner vs. the paper's SLSQP baseline"),
     "director": ("stargazer.director.bench", "tick time of the default tree on a realistic cue stream"),
     "cues": ("stargazer.cues.bench", "detector latency, false activations, classifier and speech P/R"),
-    "session": ("stargazer.session.bench", "real-time factor, memory and scores of whole sessions"),
-    "transport": ("stargazer.session.bench_transport", "Zenoh pub->sub latency and message rates"),
+    "session": ("stargazer.session.bench.session", "real-time factor, memory and scores of whole sessions"),
+    "transport": ("stargazer.session.bench.transport", "Zenoh pub->sub latency and message rates"),
     "robot": ("stargazer.robot.bench_franky", "franky-sim tracking: streaming our Ruckig output vs. franky's own waypoints"),
-    "faults": ("stargazer.session.bench_faults", "fault injection: violations, recoveries, continuity"),
+    "faults": ("stargazer.session.bench.faults", "fault injection: violations, recoveries, continuity"),
 }
 
 

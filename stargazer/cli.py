@@ -19,12 +19,12 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "demo": ("stargazer.session.cli_demo", "run the bundled demo session and write its outputs"),
     "run": ("stargazer.session.cli_run", "run a session: tree + scenario/cue source + backend"),
     "replay": ("stargazer.session.cli_replay", "re-run the director and planner over a recorded session"),
-    "cut": ("stargazer.session.cli_cut", "cut camera transitions out of a session's video"),
+    "cut": ("stargazer.session.outputs.cli_cut", "cut camera transitions out of a session's video"),
     "tree": ("stargazer.director.cli", "check, show, tick and export behaviour trees"),
     "train": ("stargazer.cues.cli_train", "train the cue models (pointing, speech)"),
     "eval": ("stargazer.cues.cli_eval", "evaluate the cue models on a labelled file"),
     "listen": ("stargazer.cues.cli_listen", "hear the instructor offline (microphone or WAV), send utterances to a live session"),
-    "node": ("stargazer.session.cli_node", "run one stage as a Zenoh node (multi-machine)"),
+    "node": ("stargazer.session.nodes.cli", "run one stage as a Zenoh node (multi-machine)"),
     "bench": ("stargazer.bench", "benchmarks: ours beside the baseline, in one run"),
 }
 

@@ -97,10 +97,10 @@ def test_saying_take_a_closer_look_tightens_a_live_session(tmp_path, closer_wav)
     """A live UDP session sees a steady instructor; `stargazer listen --wav` says the cue at its own
     pace; the director answers with the tight framing."""
     from stargazer.cues.udp import send_state
-    from stargazer.session.cli_run import resolve_tree
-    from stargazer.session.log import read_topics
-    from stargazer.session.session import SessionConfig, build_session
-    from stargazer.session.sources import UdpSource
+    from stargazer.session import resolve_tree
+    from stargazer.session.outputs.log import read_topics
+    from stargazer.session import SessionConfig, build_session
+    from stargazer.session.inputs import UdpSource
     from stargazer.sim.instructor import SimulatedInstructor
     from stargazer.sim.scenario import Scenario
 

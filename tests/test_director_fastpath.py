@@ -17,7 +17,7 @@ from py_trees.ports import NoDataAvailable
 from stargazer.cues.cueset import Cues
 from stargazer.director.cuescript import CueScript
 from stargazer.director.director import Director
-from stargazer.director.nodes import Cue, Planner, _Leaf
+from stargazer.director.behaviours import Cue, Planner, _Leaf
 from stargazer.shots.library import ShotLibrary
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -11,7 +11,7 @@ import pytest
 from py_trees.parsers.behaviour_tree_xml import parse_behaviour_tree_xml
 
 from conftest import require_system
-from stargazer.director import nodes
+from stargazer.director import behaviours as nodes
 from stargazer.director.director import Director, node_type
 from stargazer.shots.library import ShotLibrary
 

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, require_system
-from stargazer.session.monitor import MonitorServer
+from stargazer.session.monitor.server import MonitorServer
 
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync"]

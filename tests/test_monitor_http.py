@@ -8,7 +8,7 @@ import httpx
 import numpy as np
 import pytest
 
-from stargazer.session.monitor import Control, MonitorServer, parse_control
+from stargazer.session.monitor.server import Control, MonitorServer, parse_control
 
 
 @pytest.fixture

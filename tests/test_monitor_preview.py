@@ -13,8 +13,8 @@ import pytest
 from conftest import wait_for
 from stargazer.robot.kinematics import NEUTRAL_Q
 from stargazer.session.nodes import BusMonitor, MonitorNode
-from stargazer.session.preview import Preview
-from stargazer.session.transport import LocalBus
+from stargazer.session.monitor.preview import Preview
+from stargazer.session.nodes.transport import LocalBus
 from stargazer.sim.instructor import SimulatedInstructor
 from stargazer.sim.scenario import Scenario
 
@@ -165,7 +165,7 @@ class PageMonitor:
 def test_a_session_renders_preview_frames_only_for_a_monitor_that_shows_them(tmp_path, where):
     """The director node's monitor is the bus (BusMonitor): its session must not spend a render
     and a JPEG on every other frame only for the bus to drop them."""
-    from stargazer.session.session import SessionConfig, build_session
+    from stargazer.session import SessionConfig, build_session
 
     kinds = []
     if where == "page":

@@ -10,7 +10,7 @@ import threading
 import pytest
 
 from conftest import require_system
-from stargazer.session.monitor import MonitorServer
+from stargazer.session.monitor.server import MonitorServer
 
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
@@ -23,8 +23,8 @@ def test_monitor_drives_a_real_session(tmp_path):
     chromium = require_system("chromium", "chromium")
     from playwright.sync_api import sync_playwright
 
-    from stargazer.session.log import read_topics
-    from stargazer.session.session import SessionConfig, build_session
+    from stargazer.session.outputs.log import read_topics
+    from stargazer.session import SessionConfig, build_session
 
     cfg = SessionConfig(out=tmp_path, scenario_name="smoke", realtime=True, video=False, overlay=False,
                         timeline=False, progress=False, duration=5.0, size=(160, 90), fps=10.0)

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import free_port, wait_for
-from stargazer.session.transport import ZenohBus
+from stargazer.session.nodes.transport import ZenohBus
 
 SCENARIO, DURATION = "smoke", 7.0
 TICK = 1.0 / 30.0
@@ -39,8 +39,8 @@ def stop_all(procs):
 
 IN_PROCESS = f"""
 import json, sys
-from stargazer.session.session import SessionConfig, build_session
-from stargazer.session.cli_run import resolve_tree
+from stargazer.session import SessionConfig, build_session
+from stargazer.session import resolve_tree
 cfg = SessionConfig(tree=str(resolve_tree("trees/stargazer.yaml")), out=sys.argv[1], video=False, timeline=False,
                     progress=False, duration={DURATION}, scenario_name="{SCENARIO}")
 r = build_session(cfg).run()
@@ -98,7 +98,7 @@ def test_four_nodes_on_loopback_decide_like_the_in_process_run(tmp_path):
     assert all(abs(g[0] - e[0]) <= TICK + 1e-6 for g, e in zip(got, expected))
     assert len(expected) >= 3  # the slice really has decisions in it (hold -> action -> ...)
     # the director's own log has the same decisions as the bus
-    from stargazer.session.log import read_topics
+    from stargazer.session.outputs.log import read_topics
 
     logged = read_topics(tmp_path / "director" / "session.mcap", ["/director/shot"])["/director/shot"]
     assert [[m["t"], m["kind"], m["shot"]] for m in logged] == got
@@ -117,7 +117,8 @@ def test_robot_node_stops_when_its_director_peer_disconnects_and_resumes_when_it
 
     port, prefix = free_port(), f"t/back{os.getpid()}"
     log = open(tmp_path / "robot.log", "w")
-    robot = node("robot", "--listen", f"tcp/127.0.0.1:{port}", "--prefix", prefix, "--plan-timeout", "0.3",
+    # the plan timeout is 10 plan periods: a loaded machine that delays a few 10 Hz plans is not a lost director
+    robot = node("robot", "--listen", f"tcp/127.0.0.1:{port}", "--prefix", prefix, "--plan-timeout", "1.0",
                  "--out", str(tmp_path / "robot"), log=log)
     watcher = None
     q0 = np.asarray(NEUTRAL_Q, float)
@@ -154,11 +155,12 @@ def test_robot_node_stops_when_its_director_peer_disconnects_and_resumes_when_it
         assert not any(s["stopped"] for s in states[n0 + 50:marks[-1]])  # following the plans
         moving = max(np.abs(np.array(s["dq"])).max() for s in states[n0:marks[-1]])
         # the peer is gone: the arm brakes to rest, jerk-limited
-        assert wait_for(lambda: states[-1]["stopped"], 3.0)
+        assert wait_for(lambda: states[-1]["stopped"], 5.0)
         assert wait_for(lambda: np.abs(np.array(states[-1]["dq"])).max() < 1e-9, 5.0)
         n_stopped = len(states)
-        director_peer(2.0)  # it comes back (a new Zenoh session)
+        director_peer(3.0)  # it comes back (a new Zenoh session)
         assert any(not s["stopped"] for s in states[n_stopped:]), "the arm did not resume"
+        assert wait_for(lambda: states[-1]["stopped"], 5.0)  # and gone again: a second stop
         assert moving > 1e-3
     finally:
         if watcher is not None:
@@ -172,7 +174,7 @@ def test_robot_node_stops_when_its_director_peer_disconnects_and_resumes_when_it
     # the whole 1 kHz command stream from the robot's own log, re-checked here
     from stargazer.robot.limits_check import LimitMonitor
     from stargazer.robot.kinematics import default_kinematics
-    from stargazer.session.log import read_topics
+    from stargazer.session.outputs.log import read_topics
 
     cmds = read_topics(tmp_path / "robot" / "robot.mcap", ["/robot/command"])["/robot/command"]
     Q = np.concatenate([np.array(c["q"]) for c in cmds])

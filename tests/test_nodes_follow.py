@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from stargazer.session.nodes import PublishingPlanner, RobotNode
-from stargazer.session.transport import LocalBus
+from stargazer.session.nodes.transport import LocalBus
 
 AMP = np.array([0.3, 0.2, 0.0, 0.25, 0.0, 0.25, 0.3])  # within the smoother's camera limits (half speed)
 W = 2 * np.pi * 0.4  # rad/s
@@ -133,10 +133,10 @@ def test_a_malformed_horizon_drops_the_plan(bad):
 
 
 def test_the_director_publishes_the_horizon_unless_it_is_the_baseline():
+    from stargazer.planner.baseline import BaselinePlanner
     from stargazer.planner.mpc import CameraPlanner
     from stargazer.planner.request import CameraRequest, PlannerInput
     from stargazer.robot.kinematics import NEUTRAL_Q, default_kinematics
-    from stargazer.session.session import SessionConfig
 
     kin = default_kinematics()
     bus = LocalBus()
@@ -151,9 +151,8 @@ def test_the_director_publishes_the_horizon_unless_it_is_the_baseline():
     assert traj.shape == (len(res.trajectory), 7) and len(traj) > 2
     assert np.allclose(traj, res.trajectory) and got[-1]["dt"] == pytest.approx(res.dt)
 
-    class _S:  # the session of a baseline take: its smoother steers to waypoints, so does the robot
-        cfg = SessionConfig(planner="baseline")
-        smoother = None
-    pub.session = _S()
-    pub.update(PlannerInput(t=0.1, q=q0, dq=np.zeros(7), request=req))
+    # the baseline: the session's smoother steers to its waypoints, so does the robot
+    base = PublishingPlanner(BaselinePlanner(kin=kin), bus)
+    base.reset(q0)
+    base.update(PlannerInput(t=0.1, q=q0, dq=np.zeros(7), request=req))
     assert "trajectory" not in got[-1] and len(got[-1]["q"]) == 7

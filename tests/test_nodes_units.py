@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from conftest import wait_for
-from stargazer.session.nodes import (BusMonitor, BusSource, RobotConfig, RobotNode, SensorsNode, _director_ticks)
-from stargazer.session.sources import ScenarioSource
-from stargazer.session.transport import LocalBus
+from stargazer.session.nodes import BusMonitor, BusSource, RobotConfig, RobotNode, SensorsNode
+from stargazer.session.schedule import tick_times as _director_ticks
+from stargazer.session.inputs import ScenarioSource
+from stargazer.session.nodes.transport import LocalBus
 
 
 def _ticks(rate, until):

@@ -22,7 +22,7 @@ def test_wheel_carries_trees_shots_scenarios_models_and_monitor(tmp_path):
     data = [n.split("/data/", 1)[1] for n in names if ".data/data/" in n]
     for f in ("share/stargazer/trees/stargazer.yaml", "share/stargazer/trees/common.yaml", "share/stargazer/shots/action.yaml", "share/stargazer/shots/modifiers.yaml"):
         assert f in data
-    for f in ("stargazer/sim/scenarios/lego.yaml", "stargazer/cues/detectors.yaml", "stargazer/session/monitor_static/index.html"):
+    for f in ("stargazer/sim/scenarios/lego.yaml", "stargazer/cues/detectors.yaml", "stargazer/session/monitor/static/index.html"):
         assert f in names
     assert any(n.startswith("stargazer/cues/models/pointing") for n in names)
     for f in ("stargazer/cues/data/hand_landmarks/pointing.csv", "stargazer/cues/data/hand_landmarks/LICENSE"):

@@ -108,15 +108,17 @@ def test_connecting_to_nothing_is_a_backend_error():
 def test_collision_thresholds_from_the_command_line_reach_the_arm(sim, tmp_path):
     import argparse
 
-    from stargazer.session import cli_node, cli_run
-    from stargazer.session.session import make_backend
+    from stargazer.robot.registry import make_backend
+    from stargazer.session import cli_run
+    from stargazer.session.build import backend_settings
+    from stargazer.session.nodes import cli as cli_node
 
     p = argparse.ArgumentParser()
     cli_run.add_arguments(p)
     args = p.parse_args(["--scenario", "smoke", "--out", str(tmp_path / "x"), "--backend", "franka",
                          "--robot-host", sim.host, "--ignore-realtime-kernel", "--collision-torque", "30",
                          "--collision-force", "10,11,12,13,14,15"])
-    arm = make_backend("franka", cli_run.config_from_args(args))  # connects and sets the collision behaviour
+    arm = make_backend("franka", **backend_settings(cli_run.config_from_args(args)))  # connects and sets the collision behaviour
     try:
         assert arm.torque_thresholds.tolist() == [30.0] * 7
         assert arm.force_thresholds.tolist() == [10.0, 11.0, 12.0, 13.0, 14.0, 15.0]

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from stargazer.cli import main
-from stargazer.session.log import read_topics
+from stargazer.session.outputs.log import read_topics
 
 pytestmark = pytest.mark.slow
 
@@ -82,7 +82,7 @@ def test_camera_file_drives_video_and_zoom_follows_the_tight_cue(tmp_path):
     assert all(b >= a - 1e-9 for a, b in zip(zs, zs[1:]))
 
     # video.mp4 and the overlay video are the camera's pictures, one per logged frame, zoomed
-    from stargazer.session.video import video_info
+    from stargazer.session.outputs.video import video_info
 
     for name in ("video.mp4", "video_overlay.mp4"):
         info = video_info(out / name)
@@ -110,8 +110,8 @@ def test_a_camera_that_cannot_open_is_a_one_line_error(tmp_path, capsys):
 def test_the_monitor_preview_shows_the_camera_with_the_shot_zoom(tmp_path):
     import httpx
 
-    from stargazer.session.monitor import MonitorServer
-    from stargazer.session.session import SessionConfig, build_session
+    from stargazer.session.monitor.server import MonitorServer
+    from stargazer.session import SessionConfig, build_session
 
     src = _make_video(tmp_path / "camera.avi", 80)
     cfg = SessionConfig(out=tmp_path / "take", scenario_name="smoke", video=False, overlay=False, timeline=False,

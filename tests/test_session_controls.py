@@ -8,7 +8,7 @@ import time
 import httpx
 import pytest
 
-from stargazer.session.log import read_topics
+from stargazer.session.outputs.log import read_topics
 
 pytestmark = pytest.mark.slow
 
@@ -24,10 +24,10 @@ def _wait(cond, timeout=60.0):
 
 
 def test_pause_step_inject_resume(tmp_path):
-    from stargazer.session.cli_run import resolve_tree
-    from stargazer.session.monitor import MonitorServer
-    from stargazer.session.session import SessionConfig, build_session
-    from stargazer.session.sources import ScenarioSource
+    from stargazer.session import resolve_tree
+    from stargazer.session.monitor.server import MonitorServer
+    from stargazer.session import SessionConfig, build_session
+    from stargazer.session.inputs import ScenarioSource
 
     mon = MonitorServer(port=0).start()
     client = httpx.Client(base_url=mon.url, headers={"Content-Type": "application/json"})
@@ -71,9 +71,9 @@ def test_pause_step_inject_resume(tmp_path):
 def test_hot_reload_mid_take_and_a_broken_edit_never_stops_it(tmp_path):
     """The tree file is edited while the take runs: a broken edit is reported and the running
     tree goes on; the fixed edit swaps in at a tick boundary."""
-    from stargazer.session.faults import _Wrap
-    from stargazer.session.session import SessionConfig, build_session
-    from stargazer.session.sources import ScenarioSource
+    from stargazer.session.faults.injectors import _Wrap
+    from stargazer.session import SessionConfig, build_session
+    from stargazer.session.inputs import ScenarioSource
     from conftest import copy_default_tree
 
     tree = copy_default_tree(tmp_path)

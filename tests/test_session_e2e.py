@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from stargazer.cli import main
-from stargazer.session.log import read_log, read_topics
+from stargazer.session.outputs.log import read_log, read_topics
 
 pytestmark = pytest.mark.slow
 
@@ -42,10 +42,13 @@ def test_end_to_end_take_writes_every_output(tmp_path):
     meta = rec["/session/meta"][0]
     duration = meta["duration"]
     assert meta["scenario"] == "smoke" and meta["backend"] == "pybullet" and duration == 10.0
-    # 1 kHz commands, batched per planner period, cover the whole take without gaps
+    # 1 kHz commands, batched per planner period, cover the whole take without gaps, then brake to rest
     cmds = rec["/robot/command"]
     q = np.array([row for c in cmds for row in c["q"]])
-    assert q.shape == (round(duration * 1000), 7)
+    dq = np.array([row for c in cmds for row in c["dq"]])
+    n = round(duration * 1000)
+    assert q.shape[1] == 7 and n <= len(q) <= n + 3000
+    assert np.abs(dq[-1]).max() < 1e-6  # the take ends with the arm at rest, as the robot node does
     assert np.max(np.abs(np.diff(q, axis=0))) < 2.61 * 0.001 + 1e-9  # never faster than the arm allows
     assert len(rec["/cues"]) == pytest.approx(duration * 30, abs=2)  # a director tick each 1/30 s
     assert len(rec["/planner"]) == pytest.approx(duration * 10, abs=1)
@@ -76,7 +79,7 @@ def test_end_to_end_take_writes_every_output(tmp_path):
         assert tr["settle_s"] is None or 0 <= tr["settle_s"] <= 10.0
     assert 50 < m["peak_rss_mb"] < 1536
 
-    from stargazer.session.video import video_info
+    from stargazer.session.outputs.video import video_info
 
     frames = round(duration * fps)
     for name in ("video.mp4", "video_overlay.mp4"):

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import pytest
 
-from stargazer.session.bench_faults import run_case
-from stargazer.session.faults import (Corrupt, Dropout, FailingBackend, FailingDirector, FailingPlanner, FaultCase,
+from stargazer.session.bench.faults import run_case
+from stargazer.session.faults.injectors import (Corrupt, Dropout, FailingBackend, FailingDirector, FailingPlanner, FaultCase,
                                       Shuffle, fault_cases)
 
 pytestmark = pytest.mark.slow
@@ -62,7 +62,7 @@ def test_long_sensor_dropout_stops_and_resumes():
     s = row["session"]
     stop = _stops(s, "watchdog", 1.5, 6.5)
     assert len(stop) == 1 and "cues" in stop[0]["message"]
-    assert _resumed_after(s, 6.5) and not s.smoother.stopped
+    assert _resumed_after(s, 6.5) and not s.metrics["arm_stopped_at_end"]
 
 
 def test_planner_and_director_faults():

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from stargazer.session.log import TOPICS, SessionLog, read_log, read_topics
+from stargazer.session.outputs.log import TOPICS, SessionLog, read_log, read_topics
 
 
 def _write(path, n=300, flush_interval=0.05):

@@ -7,8 +7,8 @@ import json
 import pytest
 
 from stargazer.cli import main
-from stargazer.session.cut import CutParams, cut_list, edl_text, kept, merge, render_cut, transitions
-from stargazer.session.video import video_info
+from stargazer.session.outputs.cut import CutParams, cut_list, edl_text, kept, merge, render_cut, transitions
+from stargazer.session.outputs.video import video_info
 from test_session_media_log import synthetic_session, synthetic_video, write_session_mcap
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from stargazer.session.tracks import SessionTracks, read_log
+from stargazer.session.outputs.tracks import SessionTracks, read_log
 
 NEUTRAL = [-0.0912, 0.2390, 0.1224, -2.0232, -0.0508, 2.5641, 0.8076]
 
@@ -17,7 +17,7 @@ NEUTRAL = [-0.0912, 0.2390, 0.1224, -2.0232, -0.0508, 2.5641, 0.8076]
 def write_session_mcap(path: Path, records: dict[str, list[dict]]) -> Path:
     """Write ``{topic: [msg]}`` as a JSON-channel MCAP file, messages in time order."""
     try:  # SESSION-CORE's writer, when it exists
-        from stargazer.session.log import SessionLog  # type: ignore
+        from stargazer.session.outputs.log import SessionLog  # type: ignore
 
         log = SessionLog(path)
         for topic, msg in sorted(((tp, m) for tp, ms in records.items() for m in ms), key=lambda x: x[1]["t"]):
@@ -93,7 +93,7 @@ def synthetic_session(duration: float = 13.0, fps: float = 30.0):
 
 
 def synthetic_video(path: Path, n: int, fps: float = 30.0, size=(160, 90)) -> Path:
-    from stargazer.session.video import VideoRecorder
+    from stargazer.session.outputs.video import VideoRecorder
 
     with VideoRecorder(path, fps, size) as rec:
         for i in range(n):

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from stargazer.session.timeline import KIND_COLORS, keyframe_times, render_timeline
-from stargazer.session.tracks import SessionTracks
+from stargazer.session.outputs.timeline import KIND_COLORS, keyframe_times, render_timeline
+from stargazer.session.outputs.tracks import SessionTracks
 from test_session_media_log import synthetic_session, write_session_mcap
 
 
@@ -34,7 +34,7 @@ def test_keyframes_sit_in_the_middle_of_shot_segments():
 def test_timeline_with_keyframes_from_video(tmp_path):
     import cv2
 
-    from stargazer.session.video import VideoRecorder
+    from stargazer.session.outputs.video import VideoRecorder
 
     rec, _ = synthetic_session()
     log = write_session_mcap(tmp_path / "session.mcap", rec)

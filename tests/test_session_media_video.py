@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from stargazer.session.overlay import GREEN, RED, draw_icon
-from stargazer.session.video import VideoRecorder, best_fourcc, draw_overlay, read_frames, video_info
+from stargazer.session.outputs.overlay import GREEN, RED, draw_icon
+from stargazer.session.outputs.video import VideoRecorder, best_fourcc, draw_overlay, read_frames, video_info
 
 
 def test_recorder_frame_count_size_and_content(tmp_path):

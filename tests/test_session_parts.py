@@ -7,9 +7,10 @@ import pytest
 
 from stargazer.cues.cueset import Cues
 from stargazer.errors import UserError
-from stargazer.session.batch_limits import BatchLimitMonitor
-from stargazer.session.metrics import compute_metrics
-from stargazer.session.watchdog import KeepOut, Watchdog, WatchdogConfig
+from stargazer.robot.batch_limits import BatchLimitMonitor
+from stargazer.session.outputs.metrics import compute_metrics
+from stargazer.robot.keepout import KeepOut
+from stargazer.session.watchdog import Watchdog, WatchdogConfig
 
 
 def _records():
@@ -117,8 +118,8 @@ def test_batch_monitor_counts_like_the_sample_monitor(kin):
 
 
 def test_log_source_errors(tmp_path):
-    from stargazer.session.log import SessionLog
-    from stargazer.session.sources import LogSource, open_source
+    from stargazer.session.outputs.log import SessionLog
+    from stargazer.session.inputs import LogSource, open_source
 
     with pytest.raises(UserError, match="no such session log"):
         LogSource(tmp_path / "missing.mcap")
@@ -135,8 +136,8 @@ def test_log_source_errors(tmp_path):
 
 def test_log_source_plays_back_in_time_order(tmp_path):
     from stargazer.cues.state import InstructorState
-    from stargazer.session.log import SessionLog
-    from stargazer.session.sources import LogSource
+    from stargazer.session.outputs.log import SessionLog
+    from stargazer.session.inputs import LogSource
 
     path = tmp_path / "session.mcap"
     with SessionLog(path) as log:

@@ -36,8 +36,8 @@ def _wait_session_time(session, t, thread, timeout=120.0):
 
 
 def test_edits_while_the_take_runs(tmp_path):
-    from stargazer.session.session import SessionConfig, build_session
-    from stargazer.session.sources import ScenarioSource
+    from stargazer.session import SessionConfig, build_session
+    from stargazer.session.inputs import ScenarioSource
 
     tree = copy_default_tree(tmp_path)
     original = tree.read_text()

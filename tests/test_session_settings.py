@@ -7,7 +7,7 @@ import json
 import pytest
 
 from stargazer.cli import main
-from stargazer.session.log import read_topics
+from stargazer.session.outputs.log import read_topics
 
 
 def _take(tmp_path, name, *extra, duration=17.5):

@@ -8,16 +8,16 @@ import time
 
 import pytest
 
-from stargazer.session.log import read_topics
+from stargazer.session.outputs.log import read_topics
 
 pytestmark = pytest.mark.slow
 
 
 def test_udp_sensors_drive_a_live_session(tmp_path):
     from stargazer.cues.udp import send_state
-    from stargazer.session.cli_run import resolve_tree
-    from stargazer.session.session import SessionConfig, build_session
-    from stargazer.session.sources import UdpSource
+    from stargazer.session import resolve_tree
+    from stargazer.session import SessionConfig, build_session
+    from stargazer.session.inputs import UdpSource
     from stargazer.sim.instructor import SimulatedInstructor
     from stargazer.sim.scenario import Scenario
 

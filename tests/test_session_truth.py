@@ -1,4 +1,4 @@
-"""Scoring the camera against where the subject really is (stargazer.session.truth)."""
+"""Scoring the camera against where the subject really is (stargazer.session.outputs.truth)."""
 
 import numpy as np
 import pytest
@@ -6,7 +6,7 @@ import pytest
 from stargazer.cues.cueset import Cues
 from stargazer.cues.state import InstructorState
 from stargazer.planner.request import CameraRequest
-from stargazer.session.truth import true_subject
+from stargazer.session.outputs.truth import true_subject
 
 L, R, HEAD = np.array([1.30, 0.15, 0.10]), np.array([1.30, -0.05, 0.10]), np.array([1.75, 0.0, 0.66])
 ERR = np.array([0.01, -0.02, 0.005])  # the sensors' error on every anchor

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from conftest import free_port, wait_for
-from stargazer.session.transport import LocalBus, ZenohBus, decode, encode
+from stargazer.session.nodes.transport import LocalBus, ZenohBus, decode, encode
 
 
 def test_encode_handles_numpy_and_decode_rejects_non_objects():

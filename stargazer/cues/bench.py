@@ -52,9 +52,9 @@ def _frames(yaml_text: str, seed: int):
 
 
 def _latencies(seeds: int) -> dict:
-    from ..cues.detectors import CueDetector
-    from ..cues.filters import PrototypeBinaryFilter
-    from ..cues.pointing import PointingClassifier
+    from .detectors import CueDetector
+    from .filters import PrototypeBinaryFilter
+    from .pointing import PointingClassifier
 
     clf = PointingClassifier.load_default()
     out = {}
@@ -110,9 +110,9 @@ def _latencies(seeds: int) -> dict:
 
 
 def _false_activations(minutes: float) -> dict:
-    from ..cues.detectors import CueDetector
-    from ..cues.filters import PrototypeBinaryFilter
-    from ..cues.pointing import PointingClassifier
+    from .detectors import CueDetector
+    from .filters import PrototypeBinaryFilter
+    from .pointing import PointingClassifier
 
     clf = PointingClassifier.load_default()
     text = "props: {a: [1.3, -0.1, 0.03], b: [1.25, 0.15, 0.03]}\ntimeline:\n"

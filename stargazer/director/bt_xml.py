@@ -177,7 +177,7 @@ def _port_type(pinfo: Any) -> str:
 
 
 def _nodes_model(doc: TreeDoc, used_tags: set[str]) -> ET.Element:
-    from . import nodes as N
+    from . import behaviours as N
 
     model = ET.Element("TreeNodesModel")
     leaf_classes = {cls.__name__: cls for cls in N.LEAVES}

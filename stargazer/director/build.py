@@ -21,7 +21,7 @@ from py_trees.parsers import behaviour_tree_xml as bt_parser
 
 from .bt_xml import MAIN_ID
 from .context import DirectorContext
-from .nodes import node_registry
+from .behaviours import node_registry
 
 
 def build_tree(root: ET.Element, ctx: DirectorContext | None = None, namespace: str = "/",

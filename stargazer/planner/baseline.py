@@ -88,6 +88,14 @@ def look_at(camera: np.ndarray, target: np.ndarray, prev_x_axis: np.ndarray | No
 class BaselinePlanner:
     """Single-step SLSQP planner of the paper; same ``reset``/``update`` as :class:`CameraPlanner`."""
 
+    #: one waypoint per update: the smoother heads for it (no horizon to follow)
+    follows_horizon = False
+
+    @property
+    def period(self) -> float:
+        """Seconds between updates."""
+        return float(self.dt)
+
     def __init__(self, kin=None, dt: float = 0.1, ik_iterations: int = 3, damping: float = 0.05):
         if kin is None:
             from ..robot.kinematics import default_kinematics

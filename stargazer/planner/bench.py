@@ -59,7 +59,7 @@ class Scenario:
 
 
 def _scenarios(quick: bool) -> list[Scenario]:
-    from ..planner.request import CameraRequest, OrbitSpec, Sphere, Weights
+    from .request import CameraRequest, OrbitSpec, Sphere, Weights
     from ..workcell import WORKCELL
 
     look = np.array([1.0, 0.0])

@@ -194,6 +194,14 @@ class _Params:
 class CameraPlanner:
     """Receding-horizon planner; ``update`` re-solves the same NLP with new parameters."""
 
+    #: the smoother follows the whole planned horizon (``PlanResult.trajectory``)
+    follows_horizon = True
+
+    @property
+    def period(self) -> float:
+        """Seconds between updates (one horizon step)."""
+        return float(self.config.dt)
+
     def __init__(self, kin=None, config: PlannerConfig | None = None):
         if kin is None:
             from ..robot.kinematics import default_kinematics

@@ -128,3 +128,6 @@ class PlanResult:
     #: image-plane distance of the subject from its target at the planned next pose, fraction of width
     framing_error: float = float("nan")
     camera_position: np.ndarray | None = None
+    #: the planner's own verdict that the request cannot be met; None: the session judges
+    #: (3 cycles running that are not "ok")
+    infeasible: bool | None = None

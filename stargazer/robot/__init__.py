@@ -3,7 +3,7 @@
 ::
 
     from stargazer.robot import JointSmoother, LimitMonitor, SafetyGate, make_backend
-    backend = make_backend("pybullet")          # or make_backend("franka", host="172.16.0.2", ...)
+    backend = make_backend("pybullet")          # or make_backend("franka", host="172.16.0.2", ...): robot/registry.py
 
 Heavy modules (pybullet, franky) are imported only when a backend is made.
 """
@@ -11,23 +11,12 @@ Heavy modules (pybullet, franky) are imported only when a backend is made.
 from .backend import Backend, BackendError, JointState
 from .kinematics import NEUTRAL_Q, Limits, PandaKinematics, default_kinematics
 from .limits_check import LimitMonitor, SafetyGate
+from .registry import BACKENDS, make_backend
 from .smoother import CAMERA_SCALE, NO_SCALE, JointSmoother, SafetyScale, SmootherOutput, camera_limits
 
 __all__ = [
     "Backend", "BackendError", "JointState", "NEUTRAL_Q", "Limits", "PandaKinematics", "default_kinematics",
     "LimitMonitor", "SafetyGate", "CAMERA_SCALE", "NO_SCALE", "JointSmoother", "SafetyScale", "SmootherOutput",
-    "camera_limits", "make_backend",
+    "camera_limits", "BACKENDS", "make_backend",
 ]
 
-
-def make_backend(name: str, **kwargs) -> Backend:
-    """A backend by name: ``"pybullet"`` (kwargs: render_size, egl, kin) or ``"franka"`` (kwargs: host, ...)."""
-    if name == "pybullet":
-        from .pybullet_backend import PyBulletBackend
-
-        return PyBulletBackend(**kwargs)
-    if name in ("franka", "franky"):
-        from .franky_backend import FrankyBackend
-
-        return FrankyBackend(**kwargs)
-    raise ValueError(f"unknown backend '{name}' (known: pybullet, franka)")

@@ -148,6 +148,9 @@ class PyBulletBackend:
         js = p.getJointStates(self.robot, self._arm, physicsClientId=self._cid)
         return JointState(self._t, np.array([s[0] for s in js]), np.array([s[1] for s in js]))
 
+    def recover(self) -> None:
+        """Nothing to recover: the simulated arm never faults on its own."""
+
     def stop(self) -> None:
         """Hold the current configuration (the simulation keeps running for rendering)."""
         self._set(self.state().q, np.zeros(7))

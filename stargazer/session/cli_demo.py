@@ -19,7 +19,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    from .sources import ScenarioSource
+    from .inputs import ScenarioSource
 
     cfg = config_from_args(args)
     cfg.scenario_name = args.scenario

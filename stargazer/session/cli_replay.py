@@ -25,7 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    from .sources import LogSource
+    from .inputs import LogSource
 
     source = LogSource(args.log, mode=args.stream)
     if args.tree is None:

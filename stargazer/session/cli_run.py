@@ -17,24 +17,9 @@ import argparse
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_TREE = "trees/stargazer.yaml"
-
-
-def resolve_tree(tree: str) -> Path:
-    """A tree path as given, else relative to the repository (``stargazer``, ``trees/x.yaml``)."""
-    from ..errors import UserError
-
-    p = Path(tree)
-    if p.exists():
-        return p
-    from ..resources import bundled_dir
-
-    trees = bundled_dir("trees")
-    for cand in (ROOT / tree, trees / tree, trees / f"{tree}.yaml", trees / Path(tree).name):
-        if cand.exists():
-            return cand
-    raise UserError(f"{tree}: no such tree file")
+from ..planner.registry import PLANNERS
+from ..robot.registry import BACKENDS
+from .build import DEFAULT_TREE, resolve_tree  # noqa: F401  (the tree arguments resolve here)
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -138,7 +123,7 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, tree_default: str 
     parser.add_argument("--tree", default=tree_default, help=f"behaviour tree YAML (default {tree_default})")
     parser.add_argument("--out", default=out_default, required=out_default is None, metavar="DIR",
                         help="output directory" + (f" (default {out_default})" if out_default else ""))
-    parser.add_argument("--backend", default="pybullet", choices=["pybullet", "franka"], help="robot backend")
+    parser.add_argument("--backend", default="pybullet", choices=sorted(BACKENDS), help="robot backend")
     add_franka_arguments(parser)
     pace = parser.add_mutually_exclusive_group()
     pace.add_argument("--realtime", action="store_true",
@@ -155,7 +140,7 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, tree_default: str 
                              "a stream URL (a phone's camera app) or a video file; a live camera implies --realtime")
     parser.add_argument("--monitor", nargs="?", type=int, const=0, default=None, metavar="PORT",
                         help="serve the camera monitor on 127.0.0.1 (free port unless PORT)")
-    parser.add_argument("--planner", default="mpc", choices=["mpc", "baseline"],
+    parser.add_argument("--planner", default="mpc", choices=sorted(PLANNERS),
                         help="our receding-horizon planner (default) or the paper's baseline")
     parser.add_argument("--seed", type=int, default=0, help="random seed of the simulated sensors (default 0)")
     parser.add_argument("--detectors", metavar="FILE",
@@ -182,7 +167,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def config_from_args(args, **overrides):
-    from .session import SessionConfig
+    from .config import SessionConfig
     from .watchdog import WatchdogConfig
 
     # a live monitor is watched in real time unless --fast is asked for
@@ -218,7 +203,7 @@ def config_from_args(args, **overrides):
 def start_monitor(cfg):
     if cfg.monitor_port is None:
         return None
-    from .monitor import MonitorServer
+    from .monitor.server import MonitorServer
 
     mon = MonitorServer(port=cfg.monitor_port)
     mon.start()
@@ -228,7 +213,7 @@ def start_monitor(cfg):
 
 def execute(cfg, source, quiet: bool = False) -> int:
     """Build and run the session, print where the outputs went; exit code."""
-    from .session import build_session
+    from .build import build_session
 
     monitor = start_monitor(cfg)
     try:
@@ -260,7 +245,7 @@ def report(result, quiet: bool = False, stream=None) -> None:
 
 
 def run(args) -> int:
-    from .sources import open_source
+    from .inputs import open_source
 
     cfg = config_from_args(args)
     if args.source in (None, "scenario") and not args.scenario:

@@ -9,7 +9,7 @@
     stargazer node sensors --scenario lego --connect tcp/robot-pc:7447
     stargazer node monitor --port 8080 --connect tcp/robot-pc:7447
 
-Key expressions, payloads and a two-machine example: ``stargazer/session/NODES.md``.
+Key expressions, payloads and a two-machine example: ``stargazer/session/nodes/NODES.md``.
 Every node ends cleanly on Ctrl-C or SIGTERM; the robot brakes to rest first.
 """
 
@@ -28,7 +28,9 @@ def _endpoint(text: str) -> str:
     return text
 
 
-from .cli_run import _positive, _size, add_franka_arguments, franka_settings  # noqa: E402  (shared parsers)
+from ...planner.registry import PLANNERS  # noqa: E402
+from ...robot.registry import BACKENDS  # noqa: E402
+from ..cli_run import _positive, _size, add_franka_arguments, franka_settings  # noqa: E402  (shared parsers)
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -61,7 +63,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     d = sub.add_parser("director", help="cues + director + planner: 'instructor' -> 'cues', 'tick', 'shot', 'plan'")
     d.add_argument("--tree", default="trees/stargazer.yaml", help="behaviour tree YAML")
-    d.add_argument("--planner", default="mpc", choices=["mpc", "baseline"])
+    d.add_argument("--planner", default="mpc", choices=sorted(PLANNERS))
     d.add_argument("--live", action="store_true",
                    help="follow the wall clock and take frames as they come (default: lockstep on the sensors' clock)")
     d.add_argument("--watchdog", type=_positive, default=0.5, metavar="S", help="session watchdog timeout (default 0.5 s)")
@@ -70,7 +72,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     _common(d)
 
     r = sub.add_parser("robot", help="1 kHz smoother + safety gate + backend toward the latest 'plan'")
-    r.add_argument("--backend", default="pybullet", choices=["pybullet", "franka"])
+    r.add_argument("--backend", default="pybullet", choices=sorted(BACKENDS))
     add_franka_arguments(r)
     r.add_argument("--plan-timeout", type=_positive, default=0.5, metavar="S",
                    help="brake to a stop when no plan arrives for this long (default 0.5 s)")
@@ -93,7 +95,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def open_bus(args):
-    from ..errors import UserError
+    from ...errors import UserError
     from .transport import ZenohBus
 
     try:
@@ -104,20 +106,22 @@ def open_bus(args):
 
 
 def run(args) -> int:
-    from . import nodes
-    from .cli_run import resolve_tree
+    from .. import nodes
+    from ..build import resolve_tree
 
     role = args.role
     if role == "director":
         tree = resolve_tree(args.tree)  # a bad tree fails before any network is opened
     if role == "robot":
-        from ..robot.kinematics import default_kinematics
-        from .session import SessionConfig, make_backend
+        from ...robot.kinematics import default_kinematics
+        from ...robot.registry import make_backend
+        from ..build import backend_settings
+        from ..config import SessionConfig
 
         cfg = SessionConfig(backend=args.backend, video=False, **franka_settings(args))
-        backend = make_backend(args.backend, cfg)
+        backend = make_backend(args.backend, **backend_settings(cfg))
     if role == "sensors":
-        from .sources import ScenarioSource, UdpSource
+        from ..inputs import ScenarioSource, UdpSource
 
         if args.udp:
             source = UdpSource(duration=args.duration, host=args.udp_host)
@@ -132,7 +136,7 @@ def run(args) -> int:
             print(f"sensors: published {stats.get('frames', 0)} frames in {stats.get('ticks', 0)} ticks", file=sys.stderr)
             return 0
         if role == "director":
-            from .watchdog import WatchdogConfig
+            from ..watchdog import WatchdogConfig
 
             node = nodes.DirectorNode(bus, tree, out=args.out, lockstep=not args.live, duration=args.duration,
                                       planner=args.planner, wait_s=args.wait, quiet=args.quiet,

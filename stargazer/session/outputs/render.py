@@ -29,8 +29,8 @@ def _serve(address: str, authkey: bytes) -> None:
     """The child: one simulated workcell that renders and encodes every frame it is sent."""
     import numpy as np
 
-    from ..cues.state import InstructorState
-    from ..robot.pybullet_backend import PyBulletBackend
+    from ...cues.state import InstructorState
+    from ...robot.pybullet_backend import PyBulletBackend
     from .video import VideoRecorder, draw_overlay
 
     conn = Client(address, authkey=authkey)
@@ -95,7 +95,7 @@ class RenderWorker:
         listener = Listener(address, family="AF_UNIX", authkey=authkey)
         env = dict(os.environ, STARGAZER_RENDER_KEY=authkey.hex())
         # a fresh interpreter (not fork: the parent may hold a GL context), quiet on stdout
-        self.proc = subprocess.Popen([sys.executable, "-m", "stargazer.session.render", address], env=env,
+        self.proc = subprocess.Popen([sys.executable, "-m", "stargazer.session.outputs.render", address], env=env,
                                      stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
         try:
             sock = getattr(getattr(listener, "_listener", None), "_socket", None)

@@ -3,7 +3,7 @@
 Works on the records of a running session or on a finished log, so a replay or a log from
 another machine is scored the same way::
 
-    from stargazer.session.log import read_topics
+    from stargazer.session.outputs.log import read_topics
     m = compute_metrics(read_topics("out/session.mcap"), duration=60.0, wall_s=9.5,
                         limits={"position_violations": 0, ...})
     m["agreement"], m["shots"]["action"]["framing_error_p50"], m["transitions"][0]["latency_s"]

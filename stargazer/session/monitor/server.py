@@ -47,7 +47,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-STATIC = Path(__file__).with_name("monitor_static")
+STATIC = Path(__file__).with_name("static")
 
 #: control kinds the page can send
 CONTROL_KINDS = ("pause", "resume", "step", "inject", "reload")
@@ -115,7 +115,7 @@ def parse_control(body: Any) -> Control:
 
 def _jsonable(v: Any) -> Any:
     try:
-        from stargazer.session.log import plain
+        from stargazer.session.outputs.log import plain
 
         return plain(v)
     except ImportError:  # pragma: no cover
@@ -124,6 +124,9 @@ def _jsonable(v: Any) -> Any:
 
 class MonitorServer:
     """Serve the camera monitor on ``http://host:port/`` (``port=0`` picks a free port)."""
+
+    #: the page shows the session's rendered picture
+    wants_frames = True
 
     def __init__(self, port: int | None = 0, host: str = "127.0.0.1", cue_history: int = 200):
         self.host = host

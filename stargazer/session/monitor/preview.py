@@ -57,7 +57,7 @@ class Preview:
         self._backend = None
         self._camera = None
         if camera is not None:  # opened now, so a wrong source is an error at start (OSError)
-            from ..robot.camera_capture import CameraCapture
+            from ...robot.camera_capture import CameraCapture
 
             self._camera = CameraCapture(camera, size=self.size, clock=clock)
 
@@ -76,7 +76,7 @@ class Preview:
 
     def instructor(self, state) -> None:
         """The instructor's pose: an :class:`~stargazer.cues.state.InstructorState` or its ``to_dict()``."""
-        from ..cues.state import InstructorState
+        from ...cues.state import InstructorState
 
         if not isinstance(state, InstructorState):
             state = InstructorState.from_dict(state)
@@ -121,10 +121,10 @@ class Preview:
                 return None
             self._changed = False
         if self._backend is None:
-            from ..robot.pybullet_backend import PyBulletBackend
+            from ...robot.pybullet_backend import PyBulletBackend
 
             self._backend = PyBulletBackend(render_size=self.size)
-        from ..planner.request import fov_at
+        from ...planner.request import fov_at
 
         self._backend.start(q)
         if state is not None:

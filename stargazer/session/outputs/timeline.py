@@ -94,7 +94,7 @@ def render_timeline(log: Any, out_png, keyframes_from=None, max_keyframes: int =
     """Draw the timeline of the session ``log`` into ``out_png``; returns the path.
 
     ``keyframes_from`` (alias ``video``) is the session's video; without it the figure has no
-    keyframe row.  ``cuts`` (``[(t0, t1), ...]``, see :mod:`stargazer.session.cut`) adds an
+    keyframe row.  ``cuts`` (``[(t0, t1), ...]``, see :mod:`stargazer.session.outputs.cut`) adds an
     "Auto-cut" row marking the footage the cut removes.
     """
     import matplotlib

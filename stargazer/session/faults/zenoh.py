@@ -48,7 +48,7 @@ def _wait(pred, timeout: float) -> bool:
 def zenoh_fault_figures(scenario: str = "lego", tree: str = "trees/stargazer.yaml", down_s: float = 1.5,
                         run_s: float = 4.0, out: str | Path | None = None, progress=None) -> dict:
     """Run the live take with both peer faults; returns the figures (see the module docstring)."""
-    from .transport import ZenohBus
+    from ..nodes.transport import ZenohBus
 
     say = progress or (lambda msg: None)
     tmp = None
@@ -169,7 +169,7 @@ def zenoh_fault_row(scenario: str = "lego", **kwargs) -> dict:
 def print_row(row: dict) -> None:
     """The row in ``stargazer bench faults``' table, with the per-peer figures under it."""
     v = row.get("limit_violations")
-    print(f"{row['fault']:28s}{'n/a' if v is None else v:>11}{row['exceptions_escaped']:>9d}{0:>8d}"
+    print(f"{row['fault']:28s}{'nodes':>9s}{'n/a' if v is None else v:>11}{row['exceptions_escaped']:>9d}{0:>8d}"
           f"{row.get('recoveries') if row.get('recoveries') is not None else 'n/a':>7}"
           f"{'yes' if row['take_continued'] else 'NO':>11s}{'n/a':>11s}", flush=True)
     z = row.get("zenoh")

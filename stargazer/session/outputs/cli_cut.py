@@ -5,7 +5,7 @@ them and the thresholds used), ``DIR/cuts.edl`` (CMX 3600 list of the kept foota
 ``DIR/timeline_cut.png`` (the session timeline with an auto-cut row), and
 renders ``DIR/video_cut.mp4`` from ``DIR/video.mp4`` (and ``video_overlay_cut.mp4`` from
 ``video_overlay.mp4`` when the session recorded the monitor overlay).  Thresholds: see
-:mod:`stargazer.session.cut`.
+:mod:`stargazer.session.outputs.cut`.
 """
 
 from __future__ import annotations
@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
     for src, dst in (("video.mp4", "video_cut.mp4"), ("video_overlay.mp4", "video_overlay_cut.mp4")):
         if not (d / src).exists():
             continue
-        from .progress import Progress
+        from ..progress import Progress
 
         bar = Progress(total=None, label=f"rendering {dst}", unit="frames", enabled=not args.quiet)
 

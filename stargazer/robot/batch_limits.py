@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..robot.limits_check import KINDS, LimitMonitor
+from .limits_check import KINDS, LimitMonitor
 
 
 class BatchLimitMonitor(LimitMonitor):

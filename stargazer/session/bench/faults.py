@@ -1,14 +1,17 @@
 """``stargazer bench faults``: each injected fault on a short take, and what it did to the take.
 
-For every case of :func:`~stargazer.session.faults.fault_cases` (sensor dropouts of 0.1-5 s,
+For every case of :func:`~stargazer.session.faults.injectors.fault_cases` (sensor dropouts of 0.1-5 s,
 NaN and out-of-range joints, reordered and duplicated packets, a solver failing N cycles, a
-planner raising or returning NaN, a backend raising, a director raising) it runs the same
-scenario with the real stages, one of them wrapped, and reports limit violations (1 kHz),
+planner raising or returning NaN, a backend raising, a director raising, the instructor
+walking into the camera's keep-out) it runs the same scenario with the real stages, one of them
+wrapped, on both paths: the in-process session, and the sensors, director and robot nodes over
+Zenoh on loopback (:mod:`~stargazer.session.faults.nodes`), and reports limit violations (1 kHz),
 exceptions escaping the session (must be 0), exceptions caught, arm stops, and whether the
 take went on after the fault.  The clean take is the first row, for comparison::
 
     stargazer bench faults                    # smoke scenario, table on stdout
     stargazer bench faults --json faults.json --only dropout
+    stargazer bench faults --path session     # only the in-process session (fast: no wall clock)
 """
 
 from __future__ import annotations
@@ -26,9 +29,9 @@ def run_case(case, scenario: str = "smoke", duration: float | None = None, seed:
              tree: str = "trees/stargazer.yaml") -> dict:
     """One take with ``case`` injected (a FaultCase, a list of them applied together, or None for
     the clean take); returns its row.  The session itself is ``row["session"]``."""
-    from .cli_run import resolve_tree
-    from .session import SessionConfig, build_session
-    from .sources import ScenarioSource
+    from ..build import build_session, resolve_tree
+    from ..config import SessionConfig
+    from ..inputs import ScenarioSource
 
     cases = [] if case is None else list(case) if isinstance(case, (list, tuple)) else [case]
     tmp = None
@@ -92,30 +95,43 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--at", type=float, default=3.0, help="session time the faults start (default 3 s)")
     parser.add_argument("--only", help="run only the cases whose name contains this text")
     parser.add_argument("--tree", default="trees/stargazer.yaml")
+    parser.add_argument("--path", choices=["both", "session", "nodes"], default="both",
+                        help="the in-process session, the three nodes over Zenoh on loopback, or both (default)")
+    parser.add_argument("--node-duration", type=float, default=12.0,
+                        help="seconds of each take on the node path (wall clock; default 12)")
 
 
 def run(args) -> int:
-    from .faults import fault_cases
+    from ..faults.injectors import fault_cases
 
     cases = [None] + [c for c in fault_cases(args.at) if not args.only or args.only in c.name]
     rows = []
-    head = f"{'fault':28s}{'violations':>11s}{'escaped':>9s}{'caught':>8s}{'stops':>7s}{'continued':>11s}{'agreement':>11s}"
+    head = f"{'fault':28s}{'path':>9s}{'violations':>11s}{'escaped':>9s}{'caught':>8s}{'stops':>7s}{'continued':>11s}{'agreement':>11s}"
     print(f"stargazer bench faults: scenario {args.scenario}, faults from t = {args.at:g} s", flush=True)
     print(head)
     print("-" * len(head))
+    paths = ["session", "nodes"] if args.path == "both" else [args.path]
     for case in cases:
-        row = run_case(case, scenario=args.scenario, duration=args.duration, tree=args.tree)
-        row.pop("session", None)
-        rows.append(row)
-        agree = row.get("agreement")
-        print(f"{row['fault']:28s}{_s(row.get('limit_violations')):>11s}{row['exceptions_escaped']:>9d}"
-              f"{_s(row.get('exceptions_caught')):>8s}{_s(row.get('recoveries')):>7s}"
-              f"{'yes' if row['take_continued'] else 'NO':>11s}{'n/a' if agree is None else f'{agree:.3f}':>11s}",
-              flush=True)
-        if row.get("error"):
-            print(f"    escaped: {row['error']}", file=sys.stderr)
-    if not args.only or args.only in "zenoh peer disconnect":  # the multi-machine fault (stargazer node)
-        from .node_faults import print_row, zenoh_fault_row
+        for path in paths:
+            if path == "session":
+                row = run_case(case, scenario=args.scenario, duration=args.duration, tree=args.tree)
+                row.pop("session", None)
+                row["path"] = "session"
+            else:
+                from ..faults.nodes import run_node_case
+
+                row = run_node_case(case, scenario=args.scenario, duration=args.node_duration, tree=args.tree)
+            rows.append(row)
+            agree = row.get("agreement")
+            print(f"{row['fault']:28s}{path:>9s}{_s(row.get('limit_violations')):>11s}{row['exceptions_escaped']:>9d}"
+                  f"{_s(row.get('exceptions_caught')):>8s}{_s(row.get('recoveries')):>7s}"
+                  f"{'yes' if row['take_continued'] else 'NO':>11s}{'n/a' if agree is None else f'{agree:.3f}':>11s}",
+                  flush=True)
+            if row.get("error"):
+                print(f"    escaped: {row['error']}", file=sys.stderr)
+    if "nodes" in paths and (not args.only or args.only in "zenoh peer disconnect"):
+        # the multi-machine fault: SIGKILLed director and sensors node processes, restarted
+        from ..faults.zenoh import print_row, zenoh_fault_row
 
         rows.append(zenoh_fault_row())
         print_row(rows[-1])

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..robot.backend import BackendError
+from ...robot.backend import BackendError
 
 
 class _Wrap:
@@ -178,6 +178,41 @@ class FailingDirector(_Wrap):
         return self.inner.tick(cues, feedback)
 
 
+class Intrude(_Wrap):
+    """From ``start`` for ``length`` s the instructor walks (at most ``speed`` m/s) head first
+    toward ``point`` (the camera), stopping ``gap`` short of it, and back: a keep-out intrusion."""
+
+    def __init__(self, inner, start: float, length: float, point, speed: float = 1.2, gap: float = 0.1):
+        super().__init__(inner)
+        self.t0, self.length = float(start), float(length)
+        self.point = np.asarray(point, float)
+        self.speed, self.gap = float(speed), float(gap)
+        self.moved = 0
+
+    def poll(self, t):
+        out = []
+        for f in self.inner.poll(t):
+            s = f.t - self.t0
+            head = f.joints.get("head")
+            if 0.0 <= s < self.length and head is not None:
+                d = self.point - np.asarray(head, float)
+                dist = float(np.linalg.norm(d))
+                reach = min(self.speed * min(s, self.length - s), max(dist - self.gap, 0.0))
+                if dist > 1e-9 and reach > 0.0:
+                    off = d / dist * reach
+                    f = dataclasses.replace(f, joints={k: tuple(np.asarray(v, float) + off) for k, v in f.joints.items()})
+                    self.moved += 1
+            out.append(f)
+        return out
+
+
+def camera_point():
+    """Where the robot camera is at the neutral pose (the intrusion's target)."""
+    from ...robot.kinematics import NEUTRAL_Q, default_kinematics
+
+    return default_kinematics().camera_pose(NEUTRAL_Q)[:3, 3].copy()
+
+
 @dataclass(frozen=True)
 class FaultCase:
     name: str
@@ -207,4 +242,5 @@ def fault_cases(t0: float = 3.0) -> list[FaultCase]:
         FaultCase("backend raises 0.3 s", "backend", lambda b: FailingBackend(b, t0, 0.3), t0 + 0.3),
         FaultCase("backend raises 2 s", "backend", lambda b: FailingBackend(b, t0, 2.0), t0 + 2.0),
         FaultCase("director raises 1 s", "director", lambda d: FailingDirector(d, int(t0 * 30), 30), t0 + 1.0),
+        FaultCase("keep-out intrusion", "source", lambda s: Intrude(s, t0, 3.0, camera_point()), t0 + 3.0),
     ]

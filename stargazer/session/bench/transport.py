@@ -80,7 +80,7 @@ class _UdpPair:
 
 def _make(kind: str, port: int):
     """(publish(msg), subscribe(cb), close()) for a transport."""
-    from stargazer.session.transport import LocalBus, ZenohBus
+    from stargazer.session.nodes.transport import LocalBus, ZenohBus
 
     if kind == "udp":
         pair = _UdpPair(port)

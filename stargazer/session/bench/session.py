@@ -72,7 +72,7 @@ def _f(v, fmt="{:.3f}") -> str:
 
 
 def run(args) -> int:
-    from ..sim.scenario import Scenario, bundled_scenarios
+    from ...sim.scenario import Scenario, bundled_scenarios
 
     names = bundled_scenarios() if args.scenarios == "all" else [s.strip() for s in args.scenarios.split(",") if s.strip()]
     durations = {n: float(Scenario.load(n).duration) for n in names}

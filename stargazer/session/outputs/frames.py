@@ -1,0 +1,216 @@
+"""The take's pictures: ``video.mp4`` / ``video_overlay.mp4`` and the monitor's preview JPEGs.
+
+A frame is the backend's render (in a second process for PyBullet,
+:class:`~stargazer.session.outputs.render.RenderWorker`) or a real camera's picture
+(``--camera``), at the shot's eased digital zoom::
+
+    frames = Frames(cfg, out, emit=log_write, faults=on_fault, events=on_event, publish=monitor_publish,
+                    monitor_frames=True)
+    frames.open(backend_name, outputs)              # recorders / render worker / camera
+    frames.frame(t, index, q=sent, request=req, info=overlay_info, source=src, backend=arm)
+    frames.close(t_end) -> (frames written, render worker peak RSS or None)
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..monitor.preview import ease_zoom
+
+
+def fov_deg(zoom: float) -> float:
+    from ...planner.request import fov_at
+
+    return math.degrees(fov_at(zoom))
+
+
+class Frames:
+    def __init__(self, cfg, out: Path, *, emit: Callable, faults: Callable, events: Callable, publish: Callable,
+                 monitor_frames: bool, clock: Callable[[], float]):
+        self.cfg = cfg
+        self.out = Path(out)
+        self._emit = emit
+        self._fault = faults
+        self._event = events
+        self._publish = publish
+        #: a monitor that shows the picture (the in-process page; not the director node's bus)
+        self.monitor_frames = monitor_frames
+        self._clock = clock
+        self.recorder = self.overlay_recorder = self.render_worker = None
+        self.camera = None
+        self.camera_held = 0
+        self._camera_last = None
+        self.zoom = 1.0
+        self.outputs: dict[str, Path] = {}
+
+    # ------------------------------------------------------------------ open / close
+    def open(self, backend_name: str, outputs: dict) -> None:
+        """Open the camera (raises OSError if it cannot be opened), the render worker or the recorders."""
+        cfg = self.cfg
+        self.outputs = outputs
+        if cfg.camera is not None and (cfg.video or self.monitor_frames):
+            from ...robot.camera_capture import CameraCapture
+
+            # stamped on the session clock; raises OSError (one-line CLI error) if it cannot open
+            self.camera = CameraCapture(cfg.camera, size=tuple(cfg.size), zoom_time=cfg.camera_zoom_time,
+                                        clock=self._clock)
+            self._event(0.0, "camera", f"video from camera {cfg.camera!r} (not the {cfg.backend} render)",
+                        source=str(cfg.camera))
+        if not cfg.video:
+            return
+        use_worker = cfg.render_process
+        if use_worker is None:
+            use_worker = backend_name == "pybullet"
+        if self.camera is not None:
+            use_worker = False  # the pictures come from the camera
+        if use_worker:
+            try:
+                from .render import RenderWorker
+
+                self.render_worker = RenderWorker(self.out, fps=cfg.fps, size=tuple(cfg.size), overlay=cfg.overlay)
+                outputs["video"] = self.out / "video.mp4"
+                if cfg.overlay:
+                    outputs["video_overlay"] = self.out / "video_overlay.mp4"
+            except Exception as err:
+                self._fault(0.0, "render worker", err)
+                self.render_worker = None
+        if self.render_worker is None:
+            self._open_recorders()
+
+    def _open_recorders(self, suffix: str = "") -> None:
+        from .video import VideoRecorder
+
+        cfg = self.cfg
+        self.outputs["video"] = self.out / f"video{suffix}.mp4"
+        self.recorder = VideoRecorder(self.outputs["video"], fps=cfg.fps, size=tuple(cfg.size))
+        if cfg.overlay:
+            self.outputs["video_overlay"] = self.out / f"video_overlay{suffix}.mp4"
+            self.overlay_recorder = VideoRecorder(self.outputs["video_overlay"], fps=cfg.fps, size=tuple(cfg.size))
+
+    def close(self, t_end: float) -> tuple[int | None, float | None]:
+        """Finish the videos; ``(frames written, render worker peak RSS MB)``."""
+        frames = worker_rss = None
+        if self.render_worker is not None:
+            try:
+                frames = self.render_worker.close()
+                worker_rss = self.render_worker.peak_rss_mb
+                for e in self.render_worker.errors[:5]:
+                    self._event(t_end, "error", f"render worker: {e}")
+            except Exception as err:
+                self._fault(t_end, "render worker", err)
+        elif self.recorder is not None:
+            frames = self.recorder.frames
+        if self.camera is not None:
+            try:
+                self.camera.close()
+            except Exception as err:
+                self._fault(t_end, "camera", err)
+        for closer in (self.recorder, self.overlay_recorder):
+            if closer is not None:
+                try:
+                    closer.close()
+                except Exception as err:
+                    self._fault(t_end, "video", err)
+        return frames, worker_rss
+
+    # ------------------------------------------------------------------ one frame
+    def frame(self, t: float, index: int, *, q, request, info: dict, source, backend) -> None:
+        if not (self.recorder or self.render_worker or self.monitor_frames):
+            return  # the avatar only matters for pictures
+        want_jpeg = self.monitor_frames and index % 2 == 0
+        if self.recorder is None and self.render_worker is None and not want_jpeg and self.camera is None:
+            return
+        if self.camera is not None:
+            self._camera_frame(t, index, request, info, want_jpeg)
+            return
+        truth = None
+        try:
+            truth = source.truth(t)
+        except Exception as err:
+            self._fault(t, "source", err)
+        truth_d = None if truth is None else truth.to_dict()
+        if truth_d is not None:
+            self._emit("/instructor/truth", truth_d)
+        target_zoom = float(getattr(request, "zoom", 1.0) or 1.0)
+        self.zoom = ease_zoom(self.zoom, target_zoom, 1.0 / self.cfg.fps, self.cfg.zoom_tau)
+        fov = fov_deg(self.zoom)
+        if self.recorder is not None or self.render_worker is not None:
+            self._emit("/camera/frame", {"t": t, "index": index, "zoom": round(self.zoom, 4)})
+        if self.render_worker is not None:
+            try:
+                self.render_worker.submit(index, t, q, truth_d, fov, info, want_jpeg=want_jpeg)
+                for _, jpg in self.render_worker.poll_jpegs():
+                    self._publish("frame", jpg)
+                return
+            except Exception as err:  # the worker died: render here from now on
+                self._fault(t, "render worker", err)
+                self.render_worker = None
+                if self.cfg.video and self.recorder is None:
+                    self._open_recorders(suffix="_rest")
+        if truth is not None:
+            try:
+                backend.set_instructor(truth)
+            except Exception as err:
+                self._fault(t, "backend.set_instructor", err)
+        try:
+            w, h = self.cfg.size
+            img = backend.render(fov_deg=fov, width=w, height=h)
+        except Exception as err:
+            self._fault(t, "backend.render", err)
+            img = None
+        if img is None:
+            img = np.zeros((self.cfg.size[1], self.cfg.size[0], 3), np.uint8)
+        self._write_picture(img, t, info, want_jpeg)
+
+    def _camera_frame(self, t: float, index: int, request, info: dict, want_jpeg: bool) -> None:
+        """A video frame from the real camera: the shot's zoom drives the eased digital crop."""
+        cam = self.camera
+        target = float(getattr(request, "zoom", 1.0) or 1.0)
+        fr, source_t = None, None
+        try:
+            cam.set_zoom(target)
+            fr = cam.read()
+            if fr is not None:
+                pos = float(cam.cap.get(cam._cv2.CAP_PROP_POS_MSEC))
+                source_t = round(pos / 1000.0, 6) if math.isfinite(pos) and pos >= 0 else None
+        except Exception as err:
+            self._fault(t, "camera", err)
+            fr = None
+        if fr is None:  # the source ended or a grab failed: hold the last picture, the video goes on
+            self.camera_held += 1
+            if self.camera_held == 1 or self.camera_held % 100 == 0:
+                self._event(t, "camera", f"camera gave no frame ({self.camera_held} so far): holding the last one",
+                            count=self.camera_held)
+            img = self._camera_last
+            if img is None:
+                img = np.zeros((self.cfg.size[1], self.cfg.size[0], 3), np.uint8)
+            zoom = cam.zoom.value(t)
+        else:
+            img, zoom = fr.image, fr.zoom
+            self._camera_last = img
+        self.zoom = zoom
+        self._emit("/camera/frame", {"t": t, "index": index, "zoom": round(zoom, 4), "source_t": source_t,
+                                     "source_index": None if fr is None else fr.index})
+        self._write_picture(img, t, info, want_jpeg)
+
+    def _write_picture(self, img, t: float, info: dict, want_jpeg: bool) -> None:
+        if self.recorder is not None:
+            self.recorder.write(img, t)
+            if self.overlay_recorder is not None:
+                from .video import draw_overlay
+
+                self.overlay_recorder.write(draw_overlay(img, info), t)
+        if want_jpeg:  # the bare picture: the monitor page draws its own live widgets over it
+            try:
+                import cv2
+
+                ok, jpg = cv2.imencode(".jpg", cv2.cvtColor(np.ascontiguousarray(img, np.uint8), cv2.COLOR_RGB2BGR),
+                                       [cv2.IMWRITE_JPEG_QUALITY, 70])
+                if ok:
+                    self._publish("frame", jpg.tobytes())
+            except Exception:
+                pass
