@@ -24,6 +24,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "train": ("stargazer.cues.cli_train", "train the cue models (pointing, speech)"),
     "eval": ("stargazer.cues.cli_eval", "evaluate the cue models on a labelled file"),
     "listen": ("stargazer.cues.cli_listen", "hear the instructor offline (microphone or WAV), send utterances to a live session"),
+    "calibrate": ("stargazer.sensing.cli_calibrate", "calibrate cameras: intrinsics, the robot camera's mount (hand-eye), the sensing camera's pose"),
     "node": ("stargazer.session.cli_node", "run one stage as a Zenoh node (multi-machine)"),
     "bench": ("stargazer.bench", "benchmarks: ours beside the baseline, in one run"),
 }

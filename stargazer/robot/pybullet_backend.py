@@ -214,13 +214,15 @@ class PyBulletBackend:
         uvw = self.intrinsics(fov_deg, width, height) @ pc[:3]
         return uvw[:2] / uvw[2]
 
-    def render(self, fov_deg: float = 60.0, width: int | None = None, height: int | None = None) -> np.ndarray:
-        """HxWx3 uint8 image from the camera frame with horizontal field of view ``fov_deg``."""
+    def render(self, fov_deg: float = 60.0, width: int | None = None, height: int | None = None,
+               pose: np.ndarray | None = None) -> np.ndarray:
+        """HxWx3 uint8 image from the camera frame with horizontal field of view ``fov_deg``;
+        ``pose`` (4x4 world <- camera, OpenCV axes) renders from another camera instead."""
         p = self._p
         w, h = self._size(width, height)
         if not (0.5 < fov_deg < 179):
             raise ValueError(f"fov_deg must be in (0.5, 179), got {fov_deg}")
-        T_gl = self.camera_pose() @ _CV_TO_GL
+        T_gl = (self.camera_pose() if pose is None else np.asarray(pose, float)) @ _CV_TO_GL
         view = np.linalg.inv(T_gl).T.reshape(-1).tolist()  # column-major
         vfov = math.degrees(2 * math.atan(math.tan(math.radians(fov_deg) / 2) * h / w))
         proj = p.computeProjectionMatrixFOV(vfov, w / h, self.near, self.far)
@@ -230,6 +232,41 @@ class PyBulletBackend:
             flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=self._cid,
         )
         return np.asarray(rgba, np.uint8).reshape(h, w, 4)[:, :, :3].copy()
+
+    def add_picture(self, image: np.ndarray, size: tuple[float, float], pose: np.ndarray) -> int:
+        """Show an image (HxW or HxWx3 uint8) on a flat ``size`` (width, height) m quad; the body id.
+
+        The quad's centre and axes are the 4x4 world ``pose``: the picture faces its +z, its
+        columns run along +x and its rows along -y (upright when seen from above with y up).
+        """
+        import cv2
+
+        p = self._p
+        n = self._pictures = getattr(self, "_pictures", 0) + 1
+        d = self._urdf_dir.name
+        img = np.asarray(image, np.uint8)
+        cv2.imwrite(os.path.join(d, f"picture{n}.png"), img if img.ndim == 2 else img[:, :, ::-1])
+        with open(os.path.join(d, f"picture{n}.mtl"), "w") as f:
+            f.write(f"newmtl picture\nKa 1 1 1\nKd 1 1 1\nmap_Kd picture{n}.png\n")
+        # a grid of small triangles: the renderer's texture interpolation bends straight lines
+        # across a large triangle seen at a grazing angle
+        nu, nv = max(1, int(np.ceil(img.shape[1] / 32))), max(1, int(np.ceil(img.shape[0] / 32)))
+        lines = [f"mtllib picture{n}.mtl"]
+        for j in range(nv + 1):
+            for i in range(nu + 1):
+                u, v = i / nu, j / nv
+                lines += [f"v {(u - 0.5) * size[0]:.6f} {(v - 0.5) * size[1]:.6f} 0", f"vt {u:.6f} {v:.6f}"]
+        lines.append("usemtl picture")
+        for j in range(nv):
+            for i in range(nu):
+                a = j * (nu + 1) + i + 1
+                b, c, e = a + 1, a + nu + 2, a + nu + 1
+                lines += [f"f {a}/{a} {b}/{b} {c}/{c}", f"f {a}/{a} {c}/{c} {e}/{e}"]
+        with open(os.path.join(d, f"picture{n}.obj"), "w") as f:
+            f.write("\n".join(lines) + "\n")
+        vs = p.createVisualShape(p.GEOM_MESH, fileName=os.path.join(d, f"picture{n}.obj"), physicsClientId=self._cid)
+        T = np.asarray(pose, float)
+        return p.createMultiBody(0, -1, vs, T[:3, 3].tolist(), _quat_from_matrix(T[:3, :3]), physicsClientId=self._cid)
 
     # -- instructor ----------------------------------------------------------------------
     def set_instructor(self, state: InstructorState | None) -> None:
