@@ -18,6 +18,7 @@ TARGETS: dict[str, tuple[str, str]] = {
     "transport": ("stargazer.session.bench_transport", "Zenoh pub->sub latency and message rates"),
     "robot": ("stargazer.robot.bench_franky", "franky-sim tracking: streaming our Ruckig output vs. franky's own waypoints"),
     "faults": ("stargazer.session.bench_faults", "fault injection: violations, recoveries, continuity"),
+    "calibration": ("stargazer.sensing.bench_calibration", "calibration errors: intrinsics on real photos, hand-eye and extrinsics in PyBullet"),
 }
 
 

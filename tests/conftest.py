@@ -1,7 +1,8 @@
 """Shared test helpers.
 
 ``require_system(cmd, package)`` skips a test when a Debian package is missing on a
-developer machine, but fails it under CI (``STARGAZER_CI=1``), where ``.ci/run`` installs it.
+developer machine, but fails it under CI (``STARGAZER_CI=1``), where ``.ci/run`` installs it;
+``require_data(path, package)`` does the same for a data file a package ships.
 ``copy_default_tree(dir)`` copies the shipped default tree (and what it imports) to edit it.
 ``stream(smoother, monitor, steps)`` runs a smoother at 1 kHz through a limit monitor.
 ``wait_for(pred, timeout)`` polls until ``pred()`` is true (returns False on time-out);
@@ -26,6 +27,16 @@ def require_system(cmd: str, package: str) -> str:
     if path:
         return path
     msg = f"'{cmd}' not found: install the Debian package '{package}'"
+    if os.environ.get("STARGAZER_CI"):
+        pytest.fail(msg)
+    pytest.skip(msg)
+
+
+def require_data(path: str | Path, package: str) -> Path:
+    p = Path(path)
+    if p.exists():
+        return p
+    msg = f"'{p}' not found: install the Debian package '{package}'"
     if os.environ.get("STARGAZER_CI"):
         pytest.fail(msg)
     pytest.skip(msg)

@@ -139,7 +139,8 @@ class Board:
             obj, img = self._charuco().matchImagePoints(corners, ids)
             return Detection(np.asarray(img, np.float32).reshape(-1, 2), np.asarray(obj, np.float32).reshape(-1, 3))
         size = (self.cols, self.rows)
-        ok, corners = cv2.findChessboardCorners(gray, size, cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE)
+        flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
+        ok, corners = cv2.findChessboardCorners(gray, size, flags=flags)
         if not ok:
             return None
         # refine in a window smaller than a square, or corners snap to their neighbours
