@@ -13,7 +13,7 @@ def run_cli(*args):
 def test_help_lists_every_command():
     out = run_cli("--help")
     assert out.returncode == 0
-    for cmd in ("demo", "run", "replay", "cut", "tree", "train", "eval", "listen", "node", "bench"):
+    for cmd in ("demo", "run", "replay", "cut", "tree", "train", "eval", "listen", "node", "bench", "calibrate"):
         assert cmd in out.stdout
 
 

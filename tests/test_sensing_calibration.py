@@ -197,3 +197,39 @@ def test_handeye_and_extrinsics_in_pybullet(tmp_path, capsys):
                  "--views", str(sim / "views" / "views.yaml"), "--robot-camera", str(again)]) == 0
     e_mm, e_deg = pose_error(_get(load_camera_model(intr), "T_base_camera"), T_true)
     assert e_mm < 5.0 and e_deg < 0.5
+
+
+def _random_pose(rng, scale=0.3):
+    from scipy.spatial.transform import Rotation
+
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(rng.normal(0, 0.6, 3)).as_matrix()
+    T[:3, 3] = rng.normal(0, scale, 3)
+    return T
+
+
+def test_handeye_and_extrinsics_conventions_on_exact_poses():
+    """A_i X B_i is the fixed board: the solvers give back X and the sensing camera exactly."""
+    from stargazer.robot.kinematics import CameraMount
+    from stargazer.sensing.calibration import solve_extrinsics, solve_handeye
+
+    rng = np.random.default_rng(3)
+    X = CameraMount().transform().homogeneous
+    board = _random_pose(rng)
+    A = [_random_pose(rng) for _ in range(8)]
+    B = [np.linalg.inv(a @ X) @ board for a in A]
+    he = solve_handeye(A, B)
+    assert pose_error(he.T_flange_camera, X)[0] < 1e-3 and pose_error(he.T_flange_camera, X)[1] < 1e-4
+    assert pose_error(he.mount.transform().homogeneous, X)[0] < 1e-3 and he.spread_mm < 1e-3
+    sensing = _random_pose(rng)
+    ext = solve_extrinsics([a @ X for a in A[:3]], B[:3], [np.linalg.inv(sensing) @ board])
+    assert pose_error(ext.T_base_camera, sensing)[0] < 1e-3
+    with pytest.raises(UserError, match="only 3 view"):
+        solve_handeye(A[:3], B[:3])
+
+
+def test_cli_handeye_needs_views(capsys):
+    assert main(["calibrate", "handeye"]) == 2
+    assert "give --views views.yaml (or --sim)" in capsys.readouterr().err
+    assert main(["calibrate", "extrinsics"]) == 2
+    assert "missing IMAGE, --camera, --views, --robot-camera" in capsys.readouterr().err

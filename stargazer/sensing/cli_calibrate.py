@@ -153,17 +153,11 @@ def _run_intrinsics(args) -> int:
 # ---------------------------------------------------------------------------- hand-eye
 def _robot_views(views, board, K, dist, max_rms: float, kin):
     """[(view, T_base_flange, T_cam_board)] of the views whose board was found and fits."""
-    import cv2
-
-    from ..errors import Location, UserError
     from .calibration import board_pose
 
     out = []
     for i, v in enumerate(views):
-        img = cv2.imread(str(v.image), cv2.IMREAD_GRAYSCALE)
-        if img is None:
-            raise UserError("cannot read image (missing or not an image file)", Location(str(v.image)))
-        det = board.detect(img)
+        det = board.detect(_read(v.image))
         if det is None:
             _say(f"[{i + 1}/{len(views)}] {v.image}: no board, skipped")
             continue
@@ -231,14 +225,19 @@ def _run_handeye(args) -> int:
     return 0
 
 
-def _sim_views(args, board, out: Path):
+def _sim_views(args, board, out: Path, name: str = "views"):
     from .calibration_sim import SimRig
 
     _say(f"PyBullet: {board} on the table, {args.poses} arm poses (seed {args.seed})")
     rig = SimRig(board)
     try:
         qs = rig.handeye_poses(args.poses, seed=args.seed)
-        views = rig.capture(qs, out / "views", _say)
+        views = rig.capture(qs, out / name, _say)
+    except RuntimeError as err:  # the sampler found too few reachable views
+        rig.close()
+        from ..errors import UserError
+
+        raise UserError(f"stargazer calibrate: {err} (try fewer --poses or a smaller --square)") from None
     except BaseException:
         rig.close()
         raise
@@ -340,7 +339,7 @@ def _extrinsics_sim(args, board) -> int:
 
     out = Path(args.out or "calibration-sim")
     args.poses, args.seed = 4, 0
-    rig, views = _sim_views(args, board, out)
+    rig, views = _sim_views(args, board, out, "extrinsics_views")
     with rig:
         T_true = np.eye(4)
         T_true[:3, :3] = look_at(np.array(SIM_SENSING_EYE), np.array(SIM_SENSING_TARGET))
@@ -353,7 +352,8 @@ def _extrinsics_sim(args, board) -> int:
         cv2.imwrite(str(out / "sensing.png"), img[:, :, ::-1])
         sense = {"K": pinhole(size, 70.0), "dist": np.zeros(5), "size": size}
         robot = {"K": rig.K, "dist": np.zeros(5), "size": rig.size}
-        _say("the virtual cameras' intrinsics are the renderer's (calibrate real ones with `calibrate intrinsics`)")
+        _say("the virtual cameras' intrinsics are the renderer's and the robot camera has its true (default) mount; "
+             "with real cameras they come from `calibrate intrinsics` and `calibrate handeye`")
         gray = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
         ext = _extrinsics(args, board, sense, [gray], robot, views, rig.kin, out / "sensing_camera.yaml",
                           names=[str(out / "sensing.png")])
