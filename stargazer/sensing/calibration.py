@@ -7,7 +7,7 @@ Each step is a function from detections to a result; the results save as YAML th
     board = Board.parse("9x6", square=0.025)              # inner corners; or "charuco:7x5" + marker=
     views = detect_images(paths, board)                    # [(path, Detection | None, (w, h))]
     intr = calibrate_intrinsics([d for _, d, _ in views if d], size=(640, 480))
-    intr.rms_px, intr.K, intr.dist                         # 0.41 px on opencv-doc's left01..14
+    intr.rms_px, intr.K, intr.dist                         # 0.19 px on opencv-doc's left01..14
 
     T_cam_board, rms = board_pose(detection, intr.K, intr.dist)  # 4x4 board -> camera, px
     he = solve_handeye(T_base_flange, T_cam_board)          # lists, one per arm pose
@@ -19,7 +19,7 @@ Each step is a function from detections to a result; the results save as YAML th
 
     save_calibration(path, intr.K, intr.dist, intr.size, ext.T_base_camera)  # or handeye=he
     cam = load_camera_model(path)                           # CameraModel (K, dist, size, T_base_camera)
-    mount = load_mount("mount.yaml")                        # CameraMount for PandaKinematics(mount)
+    mount = load_mount("robot_camera.yaml")                 # CameraMount for PandaKinematics(mount)
 
 All poses are 4x4 ``T_a_b`` mapping frame-``b`` points into frame ``a``; camera frames use
 OpenCV axes (x right, y down, z forward).  The board frame has its origin at the board's first
@@ -296,7 +296,7 @@ class HandEye:
         return mount_from_matrix(self.T_flange_camera)
 
 
-def solve_handeye(T_base_flange: Sequence[np.ndarray], T_cam_board: Sequence[np.ndarray], method: str = "tsai",
+def solve_handeye(T_base_flange: Sequence[np.ndarray], T_cam_board: Sequence[np.ndarray], method: str = "park",
                   min_views: int = 5) -> HandEye:
     """Eye-in-hand: arm poses (``panda_link8`` in the base) and the board seen from each."""
     import cv2

@@ -49,7 +49,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     h = sub.add_parser("handeye", help="the robot camera's mount on the flange (cv2.calibrateHandEye)")
     h.add_argument("--views", help="views.yaml: robot camera images with the joint angles of each")
     h.add_argument("--camera", help="the robot camera's intrinsics YAML (default: calibrated from the views' images)")
-    h.add_argument("--method", default="park", choices=("tsai", "park", "horaud", "andreff", "daniilidis"),
+    from .calibration import HANDEYE_METHODS
+
+    h.add_argument("--method", default="park", choices=HANDEYE_METHODS,
                    help="cv2.calibrateHandEye method (default park)")
     h.add_argument("--sim", action="store_true", help="render the views in PyBullet and recover the default mount")
     h.add_argument("--poses", type=int, default=12, help="--sim: number of arm poses (default 12)")
