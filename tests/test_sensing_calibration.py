@@ -233,3 +233,32 @@ def test_cli_handeye_needs_views(capsys):
     assert "give --views views.yaml (or --sim)" in capsys.readouterr().err
     assert main(["calibrate", "extrinsics"]) == 2
     assert "missing IMAGE, --camera, --views, --robot-camera" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_capture_records_frames_and_joint_angles_from_franky_sim(tmp_path, monkeypatch, capsys):
+    """`calibrate capture` against franky-sim, a video file as the camera, Enter twice then q."""
+    import io
+
+    import cv2
+
+    from stargazer.robot.franky_backend import FrankyBackend, FrankySim
+
+    video = tmp_path / "cam.avi"
+    out = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 10, (320, 240))
+    for k in range(12):
+        out.write(np.full((240, 320, 3), 20 * k, np.uint8))
+    out.release()
+    with FrankySim() as sim:
+        monkeypatch.setattr("sys.stdin", io.StringIO("\n\nq\n"))
+        assert main(["calibrate", "capture", "--robot-host", sim.host, "--camera", str(video), "--out",
+                     str(tmp_path / "views"), "--ignore-realtime-kernel", "--flush", "2"]) == 0
+        arm = FrankyBackend(sim.host, allow_no_realtime=True, yes=True)
+        q_now = arm.state().q
+        arm.close()
+    assert "2 view(s)" in capsys.readouterr().out
+    views = load_views(tmp_path / "views" / "views.yaml")
+    assert len(views) == 2 and all(v.image.exists() for v in views)
+    np.testing.assert_allclose(views[0].q, q_now, atol=1e-3)  # the arm stood still
+    second = cv2.imread(str(views[1].image))
+    assert second.shape == (240, 320, 3) and abs(float(second.mean()) - 60) < 6  # the 4th frame: 2 dropped per view

@@ -6,6 +6,7 @@ camera's pose in the robot base frame (step by step: ``stargazer/sensing/CALIBRA
     stargazer calibrate handeye --views robot/views.yaml --out robot.yaml   # + --camera robot_intrinsics.yaml
     stargazer calibrate extrinsics table.jpg --camera cam.yaml --views robot/views.yaml \\
         --robot-camera robot.yaml --out cam.yaml                 # adds T_base_camera
+    stargazer calibrate capture --robot-host 172.16.0.2 --camera 0 --out robot/   # views.yaml, Enter per view
     stargazer calibrate handeye --sim                            # the whole hand-eye loop in PyBullet
     stargazer calibrate extrinsics --sim                         # a virtual sensing camera in PyBullet
 
@@ -45,6 +46,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     _board_args(i)
     i.add_argument("--out", required=True, help="calibration YAML to write")
     i.add_argument("--min-views", type=int, default=4, help="fewest images that must show the board (default 4)")
+
+    c = sub.add_parser("capture", help="record the robot camera's views: an image and the joint angles per Enter")
+    c.add_argument("--robot-host", required=True, help="Franka controller address (the arm is only read, never moved)")
+    c.add_argument("--camera", required=True, metavar="SRC", help="the robot camera: device index, stream URL or video file")
+    c.add_argument("--out", required=True, help="directory for view_NN.png and views.yaml")
+    c.add_argument("--flush", type=int, default=4, help="frames read and dropped before each view, so it is current (default 4)")
+    c.add_argument("--ignore-realtime-kernel", action="store_true", help="connect without a real-time kernel (franky)")
 
     h = sub.add_parser("handeye", help="the robot camera's mount on the flange (cv2.calibrateHandEye)")
     h.add_argument("--views", help="views.yaml: robot camera images with the joint angles of each")
@@ -86,7 +94,7 @@ def _board(args):
 
 
 def run(args) -> int:
-    return {"board": _run_board, "intrinsics": _run_intrinsics, "handeye": _run_handeye,
+    return {"board": _run_board, "intrinsics": _run_intrinsics, "capture": _run_capture, "handeye": _run_handeye,
             "extrinsics": _run_extrinsics}[args.step](args)
 
 
@@ -149,6 +157,52 @@ def _run_intrinsics(args) -> int:
     save_calibration(args.out, intr.K, intr.dist, intr.size, report={"intrinsics": _intr_report(intr, board, len(used))})
     _print_intrinsics(intr, len(used), len(args.images))
     print(f"wrote {args.out}")
+    return 0
+
+
+# ----------------------------------------------------------------------------- capture
+def _run_capture(args) -> int:
+    """Each Enter saves the robot camera's current frame and the arm's joint angles; ``q`` or
+    end of input finishes.  ``views.yaml`` is rewritten after every view, so nothing is lost."""
+    import cv2
+
+    from ..errors import UserError
+    from ..robot.camera_capture import CameraCapture
+    from ..robot.franky_backend import FrankyBackend
+    from .calibration import View, save_views
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        cam = CameraCapture(args.camera, size=None)
+    except OSError as err:
+        raise UserError(f"stargazer calibrate capture: {err}") from None
+    arm = FrankyBackend(args.robot_host, allow_no_realtime=args.ignore_realtime_kernel, yes=True)
+    views: list = []
+    try:
+        _say("move the arm (guiding mode) until the camera sees the whole board, let go, press Enter; "
+             "q + Enter to finish")
+        for line in sys.stdin:
+            if line.strip().lower() in ("q", "quit", "exit"):
+                break
+            frame = None
+            for _ in range(max(1, args.flush)):
+                frame = cam.read() or frame
+            if frame is None:
+                raise UserError(f"stargazer calibrate capture: the camera {args.camera!r} gives no more frames")
+            st = arm.state()
+            if np.abs(st.dq).max() > 0.01:
+                _say(f"the arm is moving ({np.abs(st.dq).max():.3f} rad/s): hold it still and press Enter again")
+                continue
+            path = out / f"view_{len(views) + 1:02d}.png"
+            cv2.imwrite(str(path), frame.image[:, :, ::-1])
+            views.append(View(path, st.q))
+            save_views(out / "views.yaml", views)
+            _say(f"view {len(views)}: {path}, q = [{', '.join(f'{v:+.3f}' for v in st.q)}]")
+    finally:
+        cam.close()
+        arm.close()
+    print(f"{len(views)} view(s) in {out / 'views.yaml'}; next: stargazer calibrate handeye --views {out / 'views.yaml'}")
     return 0
 
 
