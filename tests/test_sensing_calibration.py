@@ -197,6 +197,16 @@ def test_handeye_and_extrinsics_in_pybullet(tmp_path, capsys):
                  "--views", str(sim / "views" / "views.yaml"), "--robot-camera", str(again)]) == 0
     e_mm, e_deg = pose_error(_get(load_camera_model(intr), "T_base_camera"), T_true)
     assert e_mm < 5.0 and e_deg < 0.5
+    assert "warning" not in capsys.readouterr().out
+
+    # a robot camera file without 'mount:' means the default mount (the true one here)
+    robot = tmp_path / "robot_intrinsics.yaml"
+    save_calibration(robot, pinhole((640, 360), 60.0), np.zeros(5), (640, 360))
+    assert main(["calibrate", "extrinsics", str(sim / "sensing.png"), "--camera", str(intr), "--out", str(intr),
+                 "--views", str(sim / "extrinsics_views" / "views.yaml"), "--robot-camera", str(robot)]) == 0
+    assert "the default CameraMount" in capsys.readouterr().err
+    e_mm, e_deg = pose_error(_get(load_camera_model(intr), "T_base_camera"), T_true)
+    assert e_mm < 3.0 and e_deg < 0.5
 
 
 def _random_pose(rng, scale=0.3):

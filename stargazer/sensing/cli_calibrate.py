@@ -79,6 +79,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         p.add_argument("--max-rms", type=float, default=1.0, help="skip views whose board fits worse than this, px (default 1)")
 
 
+#: board scatter above which the result is flagged (mm, deg)
+SCATTER_WARN = (5.0, 1.0)
+
+
+def _scatter_warning(mm: float, deg: float) -> None:
+    if mm > SCATTER_WARN[0] or deg > SCATTER_WARN[1]:
+        print(f"  warning: the views disagree on where the board lies ({mm:.1f} mm, {deg:.2f} deg): check --square, "
+              "the robot camera's intrinsics and that the board did not move")
+
+
 def _say(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
@@ -254,6 +264,7 @@ def _handeye(args, views, board, out_path: Path, kin=None):
           f"{he.spread_mm:.2f} mm, {he.spread_deg:.3f} deg RMS")
     print(f"  mount: translation ({', '.join(f'{v * 1000:.1f}' for v in m.translation)}) mm, "
           f"yaw {np.degrees(m.yaw):.2f}  tilt {np.degrees(m.tilt):.2f}  roll {np.degrees(m.roll):.2f} deg")
+    _scatter_warning(he.spread_mm, he.spread_deg)
     return he
 
 
@@ -316,7 +327,11 @@ def _run_extrinsics(args) -> int:
     robot = load_camera_model(args.robot_camera, need_pose=False)
     from ..robot.kinematics import PandaKinematics
 
-    kin = PandaKinematics(load_mount(args.robot_camera))
+    if "mount" in _doc(args.robot_camera):
+        kin = PandaKinematics(load_mount(args.robot_camera))
+    else:
+        _say(f"{args.robot_camera} has no 'mount:' (no `calibrate handeye` yet): the default CameraMount")
+        kin = PandaKinematics()
     views = load_views(args.views)
     sense_imgs = [_read(p) for p in args.images]
     out = Path(args.out or args.camera)
@@ -325,14 +340,18 @@ def _run_extrinsics(args) -> int:
     return 0
 
 
+def _doc(path) -> dict:
+    from ..yamlsrc import load_yaml
+
+    doc = load_yaml(path)
+    return doc if isinstance(doc, dict) else {}
+
+
 def _report_of(path) -> dict:
     """The ``calibration:`` report of an existing file, as plain data (kept when the file is updated)."""
     import json
 
-    from ..yamlsrc import load_yaml
-
-    doc = load_yaml(path)
-    rep = doc.get("calibration") if isinstance(doc, dict) else None
+    rep = _doc(path).get("calibration")
     return json.loads(json.dumps(rep)) if isinstance(rep, dict) else {}
 
 
@@ -381,6 +400,7 @@ def _extrinsics(args, board, sense, sense_imgs, robot, views, kin, out: Path, na
           f"board scatter {ext.spread_mm:.2f} mm, {ext.spread_deg:.3f} deg RMS")
     print(f"  sensing camera at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m in the robot base frame, "
           f"looking along ({', '.join(f'{v:+.2f}' for v in ext.T_base_camera[:3, 2])})")
+    _scatter_warning(ext.spread_mm, ext.spread_deg)
     return ext
 
 
