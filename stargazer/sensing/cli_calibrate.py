@@ -83,7 +83,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 SCATTER_WARN = (5.0, 1.0)
 
 
-def _scatter_warning(mm: float, deg: float) -> None:
+def _summary(head: str, detail: str, mm: float, deg: float) -> None:
+    """The result's two lines, and a warning when the board's poses disagree."""
+    print(f"{head}: board scatter in the base frame {mm:.2f} mm, {deg:.3f} deg RMS")
+    print(f"  {detail}")
     if mm > SCATTER_WARN[0] or deg > SCATTER_WARN[1]:
         print(f"  warning: the views disagree on where the board lies ({mm:.1f} mm, {deg:.2f} deg): check --square, "
               "the robot camera's intrinsics and that the board did not move")
@@ -260,11 +263,10 @@ def _handeye(args, views, board, out_path: Path, kin=None):
     he = solve_handeye([a for _, a, _ in seen], [b for _, _, b in seen], args.method)
     save_calibration(out_path, K, dist, size, handeye=he, report={"intrinsics": intr_report})
     m = he.mount
-    print(f"hand-eye ({args.method}, {he.views} of {len(views)} views): board scatter in the base frame "
-          f"{he.spread_mm:.2f} mm, {he.spread_deg:.3f} deg RMS")
-    print(f"  mount: translation ({', '.join(f'{v * 1000:.1f}' for v in m.translation)}) mm, "
-          f"yaw {np.degrees(m.yaw):.2f}  tilt {np.degrees(m.tilt):.2f}  roll {np.degrees(m.roll):.2f} deg")
-    _scatter_warning(he.spread_mm, he.spread_deg)
+    _summary(f"hand-eye ({args.method}, {he.views} of {len(views)} views)",
+             f"mount: translation ({', '.join(f'{v * 1000:.1f}' for v in m.translation)}) mm, "
+             f"yaw {np.degrees(m.yaw):.2f}  tilt {np.degrees(m.tilt):.2f}  roll {np.degrees(m.roll):.2f} deg",
+             he.spread_mm, he.spread_deg)
     return he
 
 
@@ -396,11 +398,9 @@ def _extrinsics(args, board, sense, sense_imgs, robot, views, kin, out: Path, na
                                        "board_spread_mm": round(ext.spread_mm, 3),
                                        "board_spread_deg": round(ext.spread_deg, 4)}})
     p = ext.T_base_camera[:3, 3]
-    print(f"extrinsics: board seen in {ext.views} robot view(s) and {len(T_sense)} sensing image(s); "
-          f"board scatter {ext.spread_mm:.2f} mm, {ext.spread_deg:.3f} deg RMS")
-    print(f"  sensing camera at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m in the robot base frame, "
-          f"looking along ({', '.join(f'{v:+.2f}' for v in ext.T_base_camera[:3, 2])})")
-    _scatter_warning(ext.spread_mm, ext.spread_deg)
+    _summary(f"extrinsics ({ext.views} robot view(s), {len(T_sense)} sensing image(s))",
+             f"sensing camera at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m in the robot base frame, "
+             f"looking along ({', '.join(f'{v:+.2f}' for v in ext.T_base_camera[:3, 2])})", ext.spread_mm, ext.spread_deg)
     return ext
 
 
