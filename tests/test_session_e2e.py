@@ -145,3 +145,37 @@ def test_sigkill_leaves_a_log_readable_to_its_last_second(tmp_path):
         assert last >= t_seen - 1.0, (topic, last, t_seen)
     assert not any(r.topic == "/session/event" and r.data["kind"] == "end" for r in recs)
     assert not (out / "metrics.json").exists()
+
+
+def test_a_live_take_drops_pictures_not_control_ticks_when_rendering_is_slow(tmp_path):
+    """A renderer three frame periods slow: the take keeps the wall clock, the video repeats pictures."""
+    import time as _time
+
+    from stargazer.robot.registry import make_backend
+    from stargazer.session import ScenarioSource, SessionConfig, build_session
+
+    class SlowRender:
+        def __init__(self, inner):
+            self.inner = inner
+
+        def __getattr__(self, name):
+            return getattr(self.inner, name)
+
+        def render(self, fov_deg=60.0, width=640, height=360):
+            _time.sleep(0.2)
+            return self.inner.render(fov_deg=fov_deg, width=width, height=height)
+
+    cfg = SessionConfig(out=tmp_path, realtime=True, duration=4.0, fps=15.0, size=(160, 90), render_process=False,
+                        overlay=False, timeline=False, progress=False, scenario_name="smoke")
+    backend = SlowRender(make_backend("pybullet", render_size=(160, 90), egl=False))
+    result = build_session(cfg, source=ScenarioSource("smoke"), backend=backend).run()
+    m = result.metrics
+    assert m["video_frames_dropped"] > 0 and m["live"]["video_frames_dropped"] == m["video_frames_dropped"]
+    # every slot of the video is there: rendered, or the previous picture repeated for a dropped one
+    assert m["video_frames"] == pytest.approx(4.0 * 15.0, abs=2)
+    # the control loop kept its ticks: every planner tick ran, and every 1 kHz command was sent
+    rec = read_topics(tmp_path / "session.mcap", ["/planner", "/robot/command"])
+    assert len(rec["/planner"]) == 40
+    assert sum(len(c["q"]) for c in rec["/robot/command"]) >= 4000
+    events = [e for e in result.events if e["kind"] == "video"]
+    assert events and "dropped" in events[0]["message"]

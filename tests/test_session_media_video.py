@@ -84,3 +84,22 @@ def test_unknown_kind_gets_a_question_mark():
     img = np.zeros((60, 60, 3), np.uint8)
     draw_icon(img, "mystery", 0, 0, 60)
     assert img.max() == 255
+
+
+def test_skipped_frames_repeat_the_last_picture_so_timestamps_stay_true(tmp_path):
+    path = tmp_path / "gaps.mp4"
+    fps = 15.0
+    with VideoRecorder(path, fps, (64, 48), fill_gaps=True) as rec:
+        for k, level in ((0, 40), (1, 120), (4, 220)):  # frames 2 and 3 were skipped (a live take behind)
+            rec.write(np.full((48, 64, 3), level, np.uint8), t=k / fps)
+    assert rec.frames == 5 and rec.repeated == 2
+    assert rec.times == pytest.approx([k / fps for k in range(5)])
+    assert video_info(path)["frames"] == 5
+    got = dict(read_frames(path, [1, 2, 3, 4]))
+    assert abs(int(got[2].mean()) - 120) < 8 and abs(int(got[3].mean()) - 120) < 8  # the previous picture
+    assert abs(int(got[4].mean()) - 220) < 8
+    # without fill_gaps (cut videos, captures) frames are written as given
+    with VideoRecorder(tmp_path / "plain.mp4", fps, (64, 48)) as plain:
+        plain.write(np.zeros((48, 64, 3), np.uint8), t=0.0)
+        plain.write(np.zeros((48, 64, 3), np.uint8), t=1.0)
+    assert plain.frames == 2 and plain.repeated == 0

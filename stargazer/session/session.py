@@ -397,6 +397,9 @@ class Session:
         n_steps = None if math.isinf(duration) else int(round(duration / DT))
         sched = Schedule(cfg.director_rate, self.planner.period, cfg.fps)
         paced = cfg.realtime or self.source.live
+        frame_budget = 1.0 / cfg.fps  # a live take this far behind the wall clock skips its next picture
+        self._lag: list[float] = []  # seconds behind the wall clock at planner ticks (live takes)
+        self._lag_warned = False
         bar = Progress(None if n_steps is None else duration, label="session", enabled=cfg.progress)
         old_term = None
         try:
@@ -415,14 +418,23 @@ class Session:
                 if sched.planner(i):
                     self._planner_tick(t)
                     if paced:
-                        lag = t - (time.perf_counter() - wall0)
-                        if lag > 0:
-                            time.sleep(lag)
+                        ahead = t - (time.perf_counter() - wall0)
+                        if ahead > 0:
+                            time.sleep(ahead)
+                        self._lag.append(max(0.0, -ahead))
+                        if -ahead > 1.0 and not self._lag_warned:
+                            self._lag_warned = True
+                            self._event(t, "behind", f"the take is {-ahead:.1f} s behind the wall clock")
                     wall = time.perf_counter() - wall0
                     bar.update(t, note=f"{t / wall:.1f}x real time" if wall > 0 else "")
                 if sched.frame(i):
-                    self.frames.frame(t, sched.frames - 1, q=self.stream.q, request=self._request,
-                                      info=self._overlay_info(), source=self.source, backend=self.backend)
+                    # a live take keeps the wall clock: the pictures give, never the control loop or the cues
+                    behind = paced and (time.perf_counter() - wall0) - t > frame_budget
+                    if behind or (paced and self.frames.busy()):
+                        self.frames.drop(t, sched.frames - 1, "behind the wall clock" if behind else "renderer busy")
+                    else:
+                        self.frames.frame(t, sched.frames - 1, q=self.stream.q, request=self._request,
+                                          info=self._overlay_info(), source=self.source, backend=self.backend)
                 self.stream.update(t + DT)
                 i += 1
             completed = not self._interrupted
@@ -468,7 +480,7 @@ class Session:
         extra = {
             "scenario": cfg.scenario_name, "tree": str(cfg.tree), "backend": cfg.backend, "planner_kind": cfg.planner,
             "seed": cfg.seed, "detectors": cfg.detectors, "sensor": self.source.sensor_model(),
-            "video_frames": frames, "render_worker_peak_rss_mb": worker_rss,
+            "video_frames": frames, "video_frames_dropped": self.frames.dropped, "render_worker_peak_rss_mb": worker_rss,
             "fps": cfg.fps if cfg.video else None, "exceptions_caught": self.exceptions,
             "errors_by_stage": dict(self._err_counts), "dropped_joints": self._dropped_joints,
             "gate_blocked": stream.gate.blocked, "smoother_rejected": stream.smoother.rejected,
@@ -478,6 +490,12 @@ class Session:
         }
         if self.frames.camera is not None:
             extra["camera"] = {"source": str(cfg.camera), "frames_held": self.frames.camera_held}
+        if cfg.realtime or self.source.live:
+            lag = np.asarray(self._lag or [0.0]) * 1000.0  # behind the wall clock at each planner tick
+            extra["live"] = {"lag_ms_p50": round(float(np.percentile(lag, 50)), 2),
+                             "lag_ms_p99": round(float(np.percentile(lag, 99)), 2),
+                             "lag_ms_max": round(float(lag.max()), 2),
+                             "video_frames_dropped": self.frames.dropped}
         self.metrics = compute_metrics(self.records, duration=t_end, wall_s=wall, limits=stream.counts,
                                        settle_tolerance=cfg.settle_tolerance, extra=extra)
         self._emit("/session/event", {"t": t_end, "kind": "end", "message": f"session ended after {t_end:.2f} s"})

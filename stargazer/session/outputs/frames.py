@@ -8,6 +8,7 @@ A frame is the backend's render (in a second process for PyBullet,
                     monitor_frames=True)
     frames.open(backend_name, outputs)              # recorders / render worker / camera
     frames.frame(t, index, q=sent, request=req, info=overlay_info, source=src, backend=arm)
+    frames.drop(t, index, "behind the wall clock")  # a live take: skip it, the video repeats the last picture
     frames.close(t_end) -> (frames written, render worker peak RSS or None)
 """
 
@@ -46,6 +47,8 @@ class Frames:
         self._camera_last = None
         self.zoom = 1.0
         self.outputs: dict[str, Path] = {}
+        #: frames not rendered because a live take was behind the wall clock (the video repeats the previous picture)
+        self.dropped = 0
 
     # ------------------------------------------------------------------ open / close
     def open(self, backend_name: str, outputs: dict) -> None:
@@ -86,10 +89,11 @@ class Frames:
 
         cfg = self.cfg
         self.outputs["video"] = self.out / f"video{suffix}.mp4"
-        self.recorder = VideoRecorder(self.outputs["video"], fps=cfg.fps, size=tuple(cfg.size))
+        self.recorder = VideoRecorder(self.outputs["video"], fps=cfg.fps, size=tuple(cfg.size), fill_gaps=True)
         if cfg.overlay:
             self.outputs["video_overlay"] = self.out / f"video_overlay{suffix}.mp4"
-            self.overlay_recorder = VideoRecorder(self.outputs["video_overlay"], fps=cfg.fps, size=tuple(cfg.size))
+            self.overlay_recorder = VideoRecorder(self.outputs["video_overlay"], fps=cfg.fps, size=tuple(cfg.size),
+                                                  fill_gaps=True)
 
     def close(self, t_end: float) -> tuple[int | None, float | None]:
         """Finish the videos; ``(frames written, render worker peak RSS MB)``."""
@@ -103,7 +107,7 @@ class Frames:
             except Exception as err:
                 self._fault(t_end, "render worker", err)
         elif self.recorder is not None:
-            frames = self.recorder.frames
+            frames = self.recorder.frames  # with the fillers for dropped frames
         if self.camera is not None:
             try:
                 self.camera.close()
@@ -118,6 +122,23 @@ class Frames:
         return frames, worker_rss
 
     # ------------------------------------------------------------------ one frame
+    def drop(self, t: float, index: int, why: str) -> None:
+        """Skip this frame: a live take keeps the wall clock, the pictures give (the video repeats the last one)."""
+        if not (self.recorder or self.render_worker or self.monitor_frames):
+            return
+        self.dropped += 1
+        self._emit("/camera/frame", {"t": t, "index": index, "dropped": True})
+        if self.dropped == 1 or self.dropped % 100 == 0:
+            self._event(t, "video", f"video frame dropped ({why}; {self.dropped} so far): the take keeps the wall clock",
+                        count=self.dropped)
+
+    def busy(self) -> bool:
+        """True when rendering this frame now would hold up the loop (the render worker's queue is full)."""
+        try:
+            return self.render_worker is not None and self.render_worker.busy()
+        except Exception:
+            return False
+
     def frame(self, t: float, index: int, *, q, request, info: dict, source, backend) -> None:
         if not (self.recorder or self.render_worker or self.monitor_frames):
             return  # the avatar only matters for pictures

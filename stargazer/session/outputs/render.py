@@ -38,8 +38,9 @@ def _serve(address: str, authkey: bytes) -> None:
     frames = 0
     try:
         backend = PyBulletBackend(render_size=tuple(size))
-        rec = VideoRecorder(Path(out_dir) / "video.mp4", fps=fps, size=tuple(size))
-        over = VideoRecorder(Path(out_dir) / "video_overlay.mp4", fps=fps, size=tuple(size)) if overlay else None
+        rec = VideoRecorder(Path(out_dir) / "video.mp4", fps=fps, size=tuple(size), fill_gaps=True)
+        over = VideoRecorder(Path(out_dir) / "video_overlay.mp4", fps=fps, size=tuple(size), fill_gaps=True) \
+            if overlay else None
         conn.send(("ready", backend.renderer))
         while True:
             job = conn.recv()
@@ -67,6 +68,7 @@ def _serve(address: str, authkey: bytes) -> None:
                 jpeg = jpg.tobytes() if ok else None
             frames += 1
             conn.send(("frame", index, jpeg))
+        frames = rec.frames  # with the fillers for frames the session skipped
         rec.close()
         if over is not None:
             over.close()
@@ -149,6 +151,12 @@ class RenderWorker:
             self._handle(msg)
         self._conn.send((index, t, [float(x) for x in q], truth, float(fov_deg), dict(info), bool(want_jpeg)))
         self._outstanding += 1
+
+    def busy(self) -> bool:
+        """True while as many frames as the queue holds are still being rendered (a submit would wait)."""
+        while self._conn.poll(0):
+            self._handle(self._recv(0))
+        return self._outstanding >= self.depth
 
     def poll_jpegs(self) -> list[tuple[int, bytes]]:
         while self._conn.poll(0):

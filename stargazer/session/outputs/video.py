@@ -69,9 +69,15 @@ def best_fourcc(prefer: tuple[str, ...] = ("avc1", "mp4v")) -> str:
 
 
 class VideoRecorder:
-    """Write RGB frames to ``path`` at ``fps`` frames per second, ``size = (width, height)``."""
+    """Write RGB frames to ``path`` at ``fps`` frames per second, ``size = (width, height)``.
 
-    def __init__(self, path, fps: float, size: tuple[int, int], fourcc: str | None = None):
+    With ``fill_gaps`` a frame written at time ``t`` (seconds from the first frame at 0) after
+    frames were skipped repeats the previous picture for each missing slot first, so frame
+    ``k`` always shows time ``k / fps`` (a live take that drops frames keeps true timestamps);
+    ``repeated`` counts those fillers.
+    """
+
+    def __init__(self, path, fps: float, size: tuple[int, int], fourcc: str | None = None, fill_gaps: bool = False):
         import cv2
 
         self.path = Path(path)
@@ -90,6 +96,9 @@ class VideoRecorder:
         self.frames = 0
         self.times: list[float] = []
         self.closed = False
+        self.fill_gaps = fill_gaps
+        self.repeated = 0
+        self._last = None
 
     def write(self, frame: np.ndarray, t: float | None = None, bgr: bool = False) -> int:
         """Append one frame (HxWx3 uint8, RGB unless ``bgr``); returns its frame index."""
@@ -109,7 +118,16 @@ class VideoRecorder:
             img = cv2.resize(img, self.size, interpolation=cv2.INTER_AREA)
         if not bgr:
             img = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
-        self._writer.write(np.ascontiguousarray(img))
+        img = np.ascontiguousarray(img)
+        if self.fill_gaps and t is not None and self._last is not None:
+            while self.frames < round(float(t) * self.fps):  # skipped slots show the previous picture
+                self._writer.write(self._last)
+                self.times.append(self.frames / self.fps)
+                self.frames += 1
+                self.repeated += 1
+        self._writer.write(img)
+        if self.fill_gaps:
+            self._last = img
         self.times.append(float(t) if t is not None else self.frames / self.fps)
         self.frames += 1
         return self.frames - 1
