@@ -17,18 +17,11 @@ by the director's own guarded stream (its shadow of the arm).
 
 from __future__ import annotations
 
-import socket
 import tempfile
 import threading
 import time
 import traceback
 from pathlib import Path
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def run_node_case(case, scenario: str = "smoke", duration: float = 12.0, seed: int = 0,
@@ -39,6 +32,7 @@ def run_node_case(case, scenario: str = "smoke", duration: float = 12.0, seed: i
     from ..inputs import ScenarioSource
     from ..nodes import DirectorNode, RobotConfig, RobotNode, SensorsNode
     from ..nodes.transport import ZenohBus
+    from .zenoh import _free_port
 
     tmp = None
     if out is None:
