@@ -17,7 +17,7 @@ import pytest
 from conftest import require_system, wait_for
 from stargazer.cues.cli_listen import Paced, utterance_packet
 from stargazer.cues.state import Utterance
-from stargazer.cues.udp import UdpCueSource
+from stargazer.cues.udp import UdpInstructorSource
 
 
 def listen(*args, stdin=None):
@@ -41,7 +41,7 @@ def test_paced_reads_hand_out_audio_no_faster_than_it_was_recorded():
 
 
 def test_an_utterance_packet_is_what_the_session_input_reads():
-    src = UdpCueSource(json_port=None, kinect_port=None, mediapipe_port=None, speech_port=None, bind=False)
+    src = UdpInstructorSource(json_port=None, kinect_port=None, mediapipe_port=None, speech_port=None, bind=False)
     src.feed("json", utterance_packet(Utterance("take a closer look", 1.25, 2.5)), t=10.0)
     assert src.stats["accepted"] == 1 and src.stats["dropped"] == 0
     states = src.poll()
@@ -77,7 +77,7 @@ def test_raw_audio_on_stdin_is_heard_and_sent(closer_wav):
     from stargazer.cues.asr import read_wav
     from stargazer.cues.speech import IntentClassifier
 
-    src = UdpCueSource(json_port=0, kinect_port=None, mediapipe_port=None, speech_port=None)
+    src = UdpInstructorSource(json_port=0, kinect_port=None, mediapipe_port=None, speech_port=None)
     try:
         pcm = np.concatenate([np.zeros(8000, np.int16), read_wav(closer_wav), np.zeros(16000, np.int16)])
         p = listen("--raw", "-", "--to", f"127.0.0.1:{src.ports['json']}", stdin=subprocess.PIPE)

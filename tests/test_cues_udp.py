@@ -8,7 +8,7 @@ import time
 import numpy as np
 
 from stargazer.cues.formats import REASONS, KinectCalibration
-from stargazer.cues.udp import UdpCueSource, kinect_text
+from stargazer.cues.udp import UdpInstructorSource, kinect_text
 from stargazer.sim.instructor import SimulatedInstructor
 from stargazer.sim.scenario import Scenario
 
@@ -27,7 +27,7 @@ def _check_counts(src):
 def test_prototype_formats_over_real_sockets():
     st = _truth()
     cal = KinectCalibration.prototype()
-    with UdpCueSource(json_port=0, kinect_port=0, mediapipe_port=0, speech_port=0, calibration=cal) as src:
+    with UdpInstructorSource(json_port=0, kinect_port=0, mediapipe_port=0, speech_port=0, calibration=cal) as src:
         assert all(p > 0 for p in src.ports.values())
         tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         send = lambda stream, data: tx.sendto(data, ("127.0.0.1", src.ports[stream]))
@@ -50,7 +50,7 @@ def test_prototype_formats_over_real_sockets():
 
 
 def test_json_schema_states_and_ordering():
-    src = UdpCueSource(bind=False)
+    src = UdpInstructorSource(bind=False)
     st = _truth()
     d = st.to_dict()
     d.pop("head_direction")
@@ -127,7 +127,7 @@ def test_fuzz_100k_packets_no_exception_counts_add_up():
 
     det = CueDetector(intent_classifier=NoSpeech())
     # 95,000 through the exact parse path the socket uses ...
-    src = UdpCueSource(bind=False)
+    src = UdpInstructorSource(bind=False)
     n_frames = 0
     for i in range(95_000):
         stream = ("json", "kinect", "mediapipe", "speech")[i % 4]
@@ -143,7 +143,7 @@ def test_fuzz_100k_packets_no_exception_counts_add_up():
     assert all(s[r] > 0 for r in ("malformed", "truncated", "schema", "nan", "duplicate", "out_of_order"))
     assert n_frames > 1000
     # ... and 5,000 through real sockets on loopback
-    with UdpCueSource(json_port=0, kinect_port=0, mediapipe_port=0, speech_port=0) as live:
+    with UdpInstructorSource(json_port=0, kinect_port=0, mediapipe_port=0, speech_port=0) as live:
         tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         sent = 0
         for i in range(5_000):

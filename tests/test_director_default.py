@@ -145,28 +145,28 @@ def test_hot_reload_valid_and_invalid(tmp_path, library):
         for t in (0.0, 1.0, 1.5, 2.0):
             out = d.tick(script.cues_at(t))
         assert out.shot == "instructor" and d.blackboard()["presenting"] is True
-        assert d.poll_reload() is None
+        assert d.poll_reload(wait=10) is None
         # a valid edit: the sticky instructor shot becomes the over-the-shoulder shot
         text = tree.read_text()
         tree.write_text(text.replace("- check: {presenting: true}\n            - shot: instructor",
                                      "- check: {presenting: true}\n            - shot: over-the-shoulder"))
-        assert d.poll_reload() == []
+        assert d.poll_reload(wait=10) == []
         assert d.blackboard()["presenting"] is True                    # the blackboard carried over
         assert d.tick(script.cues_at(3.9)).shot == "instructor"       # dwell of the running shot
         assert d.tick(script.cues_at(4.0)).shot == "over-the-shoulder"
         # an invalid edit keeps the running director and reports located errors
         tree.write_text(tree.read_text().replace("shot: action", "shot: actoin"))
-        errors = d.poll_reload()
+        errors = d.poll_reload(wait=10)
         assert errors == [f"{tree}:{_line_of(tree, 'actoin')}:17: unknown shot 'actoin' (did you mean 'action'?)"]
         assert d.tick(script.cues_at(5.0)).shot == "over-the-shoulder"
         assert d.tick(script.cues_at(7.0)).shot == "object"
-        assert d.poll_reload() is None                                 # reported once, not every tick
+        assert d.poll_reload(wait=10) is None                                 # reported once, not every tick
         # an edit of an imported file reloads too
         tree.write_text(text)
-        assert d.poll_reload() == []
+        assert d.poll_reload(wait=10) == []
         common = tmp_path / "common.yaml"
         common.write_text(common.read_text().replace("- cue: point debounce 0.3s", "- cue: point for 0.5s"))
-        assert d.poll_reload() == []
+        assert d.poll_reload(wait=10) == []
         assert d.reloads == 3
     finally:
         d.close()
@@ -186,9 +186,9 @@ def test_reload_of_shot_files(tmp_path, library):
         before = d.tick(CueScript.load(TOUR).cues_at(0.0)).request
         act = shots / "action.yaml"
         act.write_text(act.read_text() + "\n")  # touch: same content, new size
-        assert d.poll_reload() == []
+        assert d.poll_reload(wait=10) == []
         (shots / "action.yaml").write_text("kind: [\n")
-        errors = d.poll_reload()
+        errors = d.poll_reload(wait=10)
         assert errors and errors[0].startswith(str(shots / "action.yaml") + ":")
         assert d.tick(CueScript.load(TOUR).cues_at(0.1)).request.shot == before.shot
     finally:

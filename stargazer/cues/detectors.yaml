@@ -58,3 +58,11 @@ speech:
 subject:
   lost_s: 0.5              # no skeleton (or no head and no hands) this long -> subject_lost
   visible_hold_s: 0.2      # hands_visible / head_visible tolerate gaps this short
+
+plausibility:              # the UDP input's gate (stargazer/cues/plausibility.py): failing frames are
+                           # sensor glitches, dropped and counted as 'implausible'
+  max_body_speed: 3.0      # m/s: the median joint moved faster than this since the last good frame
+  jump_slack: 0.15         # m allowed on top of max_body_speed * dt (sensor noise, arrival jitter)
+  max_bone: 0.8            # m: a bone (adjacent joints) longer than this
+  reacquire_s: 0.5         # this long without a good frame: the next one with plausible bones is
+                           # accepted wherever the body is (the tracker re-acquired it)

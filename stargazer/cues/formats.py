@@ -29,7 +29,10 @@ from .state import JOINTS
 MAX_PACKET = 65507
 MAX_COORD = 10.0          # metres from the robot base
 MAX_TEXT = 1000
-REASONS = ("oversize", "malformed", "truncated", "schema", "nan", "out_of_range", "duplicate", "out_of_order")
+#: why a datagram was dropped (``stats[reason]`` of the UDP source): ``flood`` = not parsed because
+#: the reader was over its parse budget; ``implausible`` = failed the plausibility gate
+REASONS = ("oversize", "malformed", "truncated", "schema", "nan", "out_of_range", "duplicate", "out_of_order",
+           "implausible", "flood")
 
 
 class PacketError(Exception):
@@ -231,7 +234,9 @@ KINECT_NAMES: dict[str, str] = {
     "leftWrist": "wrist_left", "rightWrist": "wrist_right",
     "leftHandTip": "hand_tip_left", "rightHandTip": "hand_tip_right",
 }
-_TOKEN = re.compile(r"([A-Za-z][A-Za-z0-9_]*)=([^\s=/;,|]*)")
+#: a token starts at a word boundary: no match attempt starts inside a word, so finding the tokens
+#: is linear in the text (without the look-behind, text without ``=`` took quadratic time)
+_TOKEN = re.compile(r"(?<![A-Za-z0-9_])([A-Za-z][A-Za-z0-9_]*)=([^\s=/;,|]*)")
 _NUM = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
 
 
@@ -335,7 +340,9 @@ class KinectCalibration:
 def parse_kinect(data: bytes, calibration: KinectCalibration | None = None) -> Packet:
     """Kinect skeleton text: ``name=x:y:z`` tokens (Creepy Tracker), in metres.
 
-    Unknown names (legs, ids) are ignored; an empty datagram means "no body in view".
+    Unknown names (legs, ids) are ignored.  An empty datagram, or the person count ``0`` alone
+    (what Creepy Tracker sends when it tracks no one), means "no body in view": a state with no
+    joints.
     """
     if len(data) > MAX_PACKET:
         raise PacketError("oversize", f"{len(data)} bytes")
@@ -344,7 +351,7 @@ def parse_kinect(data: bytes, calibration: KinectCalibration | None = None) -> P
     except UnicodeDecodeError:
         raise PacketError("malformed", "not UTF-8") from None
     cal = calibration or KinectCalibration()
-    if not text.strip():
+    if not text.strip() or text.strip() == "0":
         return Packet("state", joints={})
     tokens = _TOKEN.findall(text)
     if not tokens:

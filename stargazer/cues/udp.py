@@ -1,10 +1,10 @@
-"""Network cue input: instructor frames over UDP, in our JSON schema or the prototype's formats.
+"""Network instructor input: sensor frames over UDP, in our JSON schema or the prototype's formats.
 
 One socket per stream, bound to 127.0.0.1 unless told otherwise; a port of ``0`` picks a
 free one, ``None`` disables the stream.  Defaults are the prototype's ports, so its sensor
 workstation drives us unchanged (point it at this machine)::
 
-    src = UdpCueSource(json_port=0, kinect_port=0, mediapipe_port=0, speech_port=0)
+    src = UdpInstructorSource(json_port=0, kinect_port=0, mediapipe_port=0, speech_port=0)
     src.ports                       # {'json': 50211, 'kinect': 50212, ...}
     states = src.poll()             # InstructorState frames that arrived since the last poll
     src.stats                       # {'received': 10, 'accepted': 9, 'dropped': 1, 'malformed': 1, ...}
@@ -14,19 +14,31 @@ Streams: ``json`` (:data:`~stargazer.cues.formats.STATE_SCHEMA`: states and utte
 ``kinect`` (``name=x:y:z`` text, mapped through a :class:`KinectCalibration`), ``mediapipe``
 (``{"handedness": [...]}``: which hands point, optionally raw landmarks) and ``speech``
 (``{"shotType": ...}``).  A skeleton packet (json state or kinect) makes one frame; the latest
-hand packet (if younger than ``hand_stale_s``) and pending utterances ride along.  Frames are
-stamped with their arrival time on this source's clock.
+hand packet (if younger than ``hand_stale_s``) and pending utterances ride along.
 
-Bad packets -- oversize, malformed, truncated, non-finite, out-of-range, duplicated or
-out-of-order -- are counted by reason in :attr:`stats` and dropped; they never reach a
-detector.  :meth:`feed` is the exact path a received datagram takes (used by the fuzz test).
+A reader thread receives, caps the size (``max_packet``, before any parsing), parses and checks
+every datagram, and stamps each frame with its own *arrival* time on this source's clock
+(:meth:`now`; the kernel's receive time when the socket reports it).  :meth:`poll` only drains
+a bounded queue (``queue_size`` frames; a consumer that falls behind loses the oldest, counted
+as ``frames_lost``), so a flood or a slow parse costs packets, never the caller's time.  The
+reader also keeps to a parse budget (``parse_share`` of its wall time): over it, datagrams are
+counted as ``flood`` and dropped unparsed.
+
+Bad packets -- oversize, malformed, truncated, non-finite, out-of-range, duplicated,
+out-of-order or implausible (:class:`~stargazer.cues.plausibility.PlausibilityGate`) -- are
+counted by reason in :attr:`stats` and dropped; they never reach a detector.  A sender that
+restarts (its ``seq`` falls back by more than ``restart_window``, or falls back at all after
+``restart_silence_s`` of silence) is accepted and counted in ``sender_restarts``.
+:meth:`feed` is the exact path a received datagram takes (used by the fuzz test, and by a
+source built with ``bind=False`` with :meth:`take`).
 """
 
 from __future__ import annotations
 
-import hashlib
 import select
 import socket
+import struct
+import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -35,53 +47,78 @@ import numpy as np
 
 from ..errors import UserError
 from .formats import REASONS, KinectCalibration, Packet, PacketError, parse_json, parse_kinect, parse_mediapipe, parse_speech
+from .plausibility import PlausibilityGate
 from .state import InstructorState, Utterance
 
 #: the prototype's ports (skeleton 12345, MediaPipe 12346, speech 12347); ours next to them
 DEFAULT_PORTS = {"json": 12350, "kinect": 12345, "mediapipe": 12346, "speech": 12347}
 STREAMS = tuple(DEFAULT_PORTS)
+#: the largest datagram parsed (bytes); larger ones are counted as ``oversize`` unread.  A full
+#: 25-joint Creepy Tracker body is ~1.5 kB, a JSON state with both hands' landmarks ~3 kB.
+MAX_PACKET_BYTES = 32 * 1024
 
 
 @dataclass
 class _Order:
-    """Duplicate / out-of-order check for one stream."""
+    """Duplicate / out-of-order / sender-restart check for one stream.
 
+    A ``seq`` (or, without one, ``t``) that repeats is a ``duplicate``; one a little behind the
+    last (within ``window``) is ``out_of_order``.  One far behind (more than ``window`` seqs,
+    or ``window_t`` seconds of ``t``), or behind at all after ``silence_s`` without packets, is
+    the sender restarting: accepted, and :meth:`check` returns True so the caller counts it.
+    """
+
+    window: int = 64
+    window_t: float = 2.0
+    silence_s: float = 1.0
     last_seq: int | None = None
     last_t: float | None = None
+    last_arrival: float | None = None
     recent: deque = field(default_factory=lambda: deque(maxlen=8))
 
-    def check(self, pkt: Packet, digest: bytes, dedupe_payload: bool) -> None:
-        if pkt.seq is not None:
-            if self.last_seq is not None and pkt.seq == self.last_seq:
+    def check(self, pkt: Packet, digest: bytes, arrival: float) -> bool:
+        silent = self.last_arrival is not None and arrival - self.last_arrival >= self.silence_s
+        if pkt.seq is not None and self.last_seq is not None:
+            if pkt.seq < self.last_seq and (self.last_seq - pkt.seq > self.window or silent):
+                return True
+            if pkt.seq == self.last_seq:
                 raise PacketError("duplicate", f"seq {pkt.seq}")
-            if self.last_seq is not None and pkt.seq < self.last_seq:
+            if pkt.seq < self.last_seq:
                 raise PacketError("duplicate" if digest in self.recent else "out_of_order", f"seq {pkt.seq}")
-        elif pkt.t is not None:
-            if self.last_t is not None and pkt.t == self.last_t:
+        elif pkt.seq is None and pkt.t is not None and self.last_t is not None:
+            if pkt.t < self.last_t and (self.last_t - pkt.t > self.window_t or silent):
+                return True
+            if pkt.t == self.last_t:
                 raise PacketError("duplicate", f"t {pkt.t}")
-            if self.last_t is not None and pkt.t < self.last_t:
+            if pkt.t < self.last_t:
                 raise PacketError("out_of_order", f"t {pkt.t}")
-        elif dedupe_payload and digest in self.recent:
-            raise PacketError("duplicate", "same payload as a recent packet")
+        return False
 
-    def accept(self, pkt: Packet, digest: bytes) -> None:
+    def accept(self, pkt: Packet, digest: bytes, arrival: float) -> None:
         if pkt.seq is not None:
             self.last_seq = pkt.seq
         if pkt.t is not None:
             self.last_t = pkt.t
+        self.last_arrival = arrival
         self.recent.append(digest)
 
 
-class UdpCueSource:
+class UdpInstructorSource:
+    """Instructor frames from UDP sensors (see the module docstring)."""
+
     def __init__(self, json_port: int | None = DEFAULT_PORTS["json"], kinect_port: int | None = DEFAULT_PORTS["kinect"],
                  mediapipe_port: int | None = DEFAULT_PORTS["mediapipe"], speech_port: int | None = DEFAULT_PORTS["speech"],
                  host: str = "127.0.0.1", calibration: KinectCalibration | str | None = None,
                  mirror_handedness: bool = False, hand_stale_s: float = 0.25, clock=time.monotonic,
-                 bind: bool = True):
+                 bind: bool = True, max_packet: int = MAX_PACKET_BYTES, queue_size: int = 1024,
+                 restart_window: int = 64, restart_silence_s: float = 1.0, parse_share: float = 0.5,
+                 plausibility=None):
         self.host = host
         self.calibration = KinectCalibration.load(calibration) if isinstance(calibration, str) else (calibration or KinectCalibration())
         self.mirror_handedness = mirror_handedness
         self.hand_stale_s = hand_stale_s
+        self.max_packet = int(max_packet)
+        self.parse_share = float(parse_share)
         self._clock = clock
         self._t0 = clock()
         self._socks: dict[str, socket.socket] = {}
@@ -100,11 +137,20 @@ class UdpCueSource:
                     self.close()
                     raise UserError(f"cannot listen for {name} packets on {host}:{port}: {err.strerror} "
                                     f"(choose another port, or 0 for any free one)") from None
+                if _SO_TIMESTAMPNS is not None:
+                    try:
+                        s.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
+                    except OSError:
+                        pass
                 s.setblocking(False)
                 self._socks[name] = s
                 self.ports[name] = s.getsockname()[1]
-        self._order = {name: _Order() for name in STREAMS}
-        self._counts = {"received": 0, "accepted": 0, "dropped": 0, **{r: 0 for r in REASONS}}
+        self._order = {name: _Order(window=restart_window, silence_s=restart_silence_s) for name in STREAMS}
+        if plausibility is None or not isinstance(plausibility, PlausibilityGate):
+            plausibility = PlausibilityGate(plausibility)
+        self.gate = plausibility
+        self._counts = {"received": 0, "accepted": 0, "dropped": 0, **{r: 0 for r in REASONS},
+                        "sender_restarts": 0, "frames_lost": 0}
         self._by_stream = {name: {"received": 0, "accepted": 0, "dropped": 0} for name in STREAMS}
         self._hands: tuple[float, Packet] | None = None
         self._pending: list[Utterance] = []
@@ -113,16 +159,32 @@ class UdpCueSource:
         self._last_t = 0.0
         self._last_emit = -1.0
         self._out: list[InstructorState] = []
+        # reader thread -> poll(): a bounded queue of frames
+        self._queue: deque[InstructorState] = deque()
+        self._queue_size = int(queue_size)
+        self._lock = threading.Lock()
+        self._ready = threading.Condition(self._lock)
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        if self._socks:
+            self._wake_r, self._wake_w = socket.socketpair()
+            self._wake_r.setblocking(False)
+            self._thread = threading.Thread(target=self._read_loop, name="udp-instructor-reader", daemon=True)
+            self._thread.start()
 
     # ------------------------------------------------------------------ clock & stats
     def now(self) -> float:
+        """Seconds on this source's clock (frame stamps are on it)."""
         return self._clock() - self._t0
 
     @property
     def stats(self) -> dict:
-        """Counts: received = accepted + dropped; dropped = the sum over :data:`REASONS`."""
-        out = dict(self._counts)
-        out["by_stream"] = {k: dict(v) for k, v in self._by_stream.items()}
+        """Counts: received = accepted + dropped; dropped = the sum over :data:`REASONS`.
+        ``sender_restarts`` (accepted packets that restarted a sender's ``seq``) and
+        ``frames_lost`` (frames the queue had no room for) are counted besides."""
+        with self._lock:
+            out = dict(self._counts)
+            out["by_stream"] = {k: dict(v) for k, v in self._by_stream.items()}
         return out
 
     # ------------------------------------------------------------------ input path
@@ -134,17 +196,28 @@ class UdpCueSource:
         t = max(t, self._last_t)
         self._counts["received"] += 1
         self._by_stream[stream]["received"] += 1
+        if len(data) > self.max_packet:  # the cap comes before any parsing
+            self._drop(stream, "oversize")
+            return
         try:
             pkt = self._parse(stream, data)
-            digest = hashlib.blake2b(data, digest_size=8).digest()
-            self._order[stream].check(pkt, digest, dedupe_payload=stream == "kinect" and bool(pkt.joints))
+            digest = _digest(data)
+            restart = self._order[stream].check(pkt, digest, t)
+            if pkt.joints:
+                why = self.gate.check(t, pkt.joints)
+                if why is not None:
+                    raise PacketError("implausible", why)
         except PacketError as err:
             self._drop(stream, err.reason)
             return
         except Exception:  # a parser bug must not take the session down: count it as malformed
             self._drop(stream, "malformed")
             return
-        self._order[stream].accept(pkt, digest)
+        if restart:
+            self._counts["sender_restarts"] += 1
+        if restart or (pkt.kind == "state" and pkt.joints == {}):
+            self.gate.reset()  # a restarted sender, or nobody in view: the next body is a new track
+        self._order[stream].accept(pkt, digest, t)
         self._counts["accepted"] += 1
         self._by_stream[stream]["accepted"] += 1
         self._last_t = t
@@ -213,38 +286,98 @@ class UdpCueSource:
         self._emit(t, Packet("state", joints=joints))
         self._last_joints = keep
 
-    # ------------------------------------------------------------------ sockets
-    def poll(self, max_packets: int = 100000) -> list[InstructorState]:
-        """Read every datagram waiting on the sockets; return the frames they made."""
-        n = 0
-        socks = list(self._socks.items())
-        while socks and n < max_packets:
-            ready, _, _ = select.select([s for _, s in socks], [], [], 0)
-            if not ready:
+    # ------------------------------------------------------------------ reader thread
+    def _read_loop(self) -> None:
+        socks = {s: name for name, s in self._socks.items()}
+        watch = list(socks) + [self._wake_r]
+        window_start, busy = self._clock(), 0.0
+        while not self._stop.is_set():
+            try:
+                ready, _, _ = select.select(watch, [], [], 0.02)
+            except (OSError, ValueError):  # closed under us
                 break
-            for name, s in socks:
-                if s not in ready:
+            for s in ready:
+                if s is self._wake_r:
                     continue
-                for _ in range(256):
+                name = socks[s]
+                for _ in range(64):
                     try:
-                        data = s.recv(MAX_RECV)
+                        data, arrival = _receive(s, self._clock)
                     except (BlockingIOError, InterruptedError):
                         break
                     except OSError:
                         break
-                    self.feed(name, data)
-                    n += 1
-        self._flush(self.now())
-        out, self._out = self._out, []
+                    t = arrival - self._t0
+                    now = self._clock()
+                    if now - window_start > 0.2:
+                        window_start, busy = now, 0.0
+                    with self._lock:
+                        if busy > self.parse_share * max(now - window_start, 0.02):
+                            self._counts["received"] += 1
+                            self._by_stream[name]["received"] += 1
+                            self._drop(name, "flood")
+                            continue
+                        self.feed(name, data, t)
+                        self._hand_over()
+                    busy += self._clock() - now
+            with self._lock:
+                self._flush(self.now())
+                self._hand_over()
+
+    def _hand_over(self) -> None:
+        """Move made frames to the queue (lock held); the oldest go when it is full."""
+        if not self._out:
+            return
+        self._queue.extend(self._out)
+        self._out = []
+        over = len(self._queue) - self._queue_size
+        for _ in range(max(0, over)):
+            self._queue.popleft()
+            self._counts["frames_lost"] += 1
+        self._ready.notify_all()
+
+    # ------------------------------------------------------------------ output
+    def poll(self, t: float | None = None, timeout: float = 0.0) -> list[InstructorState]:
+        """The frames that arrived since the last poll, oldest first, each stamped with its
+        arrival on :meth:`now`'s clock; with ``t``, only those that arrived by ``t`` (the rest
+        wait for a later poll).  ``timeout`` waits up to that long for a first frame.  Never
+        reads or parses: the reader thread has done that."""
+        with self._lock:
+            if not self._queue and timeout > 0 and self._thread is not None:
+                self._ready.wait_for(lambda: bool(self._queue), timeout)
+            if self._thread is None:  # no sockets: frames made by feed()
+                self._flush(self.now())
+                self._hand_over()
+            if t is None:
+                out = list(self._queue)
+                self._queue.clear()
+            else:
+                out = []
+                while self._queue and self._queue[0].t <= t:
+                    out.append(self._queue.popleft())
         return out
 
     def take(self) -> list[InstructorState]:
         """Frames made by :meth:`feed` calls since the last take/poll (no socket read)."""
-        self._flush(self._last_t)
-        out, self._out = self._out, []
+        with self._lock:
+            self._flush(self._last_t)
+            self._hand_over()
+            out = list(self._queue)
+            self._queue.clear()
         return out
 
     def close(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            try:
+                self._wake_w.send(b"x")
+            except OSError:
+                pass
+            if self._thread is not threading.current_thread():
+                self._thread.join(2.0)
+            for s in (self._wake_r, self._wake_w):
+                s.close()
+            self._thread = None
         for s in self._socks.values():
             try:
                 s.close()
@@ -252,11 +385,37 @@ class UdpCueSource:
                 pass
         self._socks.clear()
 
-    def __enter__(self) -> "UdpCueSource":
+    def __enter__(self) -> "UdpInstructorSource":
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _digest(data: bytes) -> bytes:
+    import hashlib
+
+    return hashlib.blake2b(data, digest_size=8).digest()
+
+
+_SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", None)
+_TS_SPACE = socket.CMSG_SPACE(16) if hasattr(socket, "CMSG_SPACE") else 0
+
+
+def _receive(sock: socket.socket, clock) -> tuple[bytes, float]:
+    """One datagram and its arrival on ``clock``: the kernel's receive time where the socket
+    gives it (``SO_TIMESTAMPNS``, mapped onto ``clock`` by its age), else the time of the read."""
+    if _SO_TIMESTAMPNS is None or not _TS_SPACE:
+        data = sock.recv(MAX_RECV)
+        return data, clock()
+    data, anc, _flags, _addr = sock.recvmsg(MAX_RECV, _TS_SPACE)
+    now, wall = clock(), time.time()
+    for level, kind, raw in anc:
+        if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS and len(raw) >= 16:
+            sec, nsec = struct.unpack("qq", raw[:16])
+            age = wall - (sec + nsec * 1e-9)
+            return data, now - min(max(age, 0.0), 10.0)
+    return data, now
 
 
 MAX_RECV = 65536

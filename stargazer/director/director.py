@@ -16,15 +16,25 @@ the active shot's ``min_dwell`` has passed, or at once when the shot node says
 the library's nearest safe framing.
 
 Hot reload: :meth:`watch` records the tree file, the files it imports and the shot files;
-:meth:`poll_reload` (call it between ticks) rebuilds when one changed and swaps the tree in,
-keeping the blackboard and the cue timers.  An invalid edit keeps the running tree and
-returns the problems.
+:meth:`poll_reload` (call it between ticks) notices when one changed and reads, parses and
+checks the files on a worker thread, never the tick thread; a later ``poll_reload`` swaps the
+new tree in, keeping the blackboard and the cue timers.  An invalid edit keeps the running tree
+and returns the problems; a reload that takes longer than ``reload_timeout_s`` (2 s) is given
+up, reported, and the running tree stays::
+
+    director.watch()
+    ...                                   # the user saves the tree file
+    director.poll_reload()                # None: the new files are being parsed off-thread
+    director.poll_reload()                # [] once swapped in, or ["file:line:col: ..."]
+    director.poll_reload(wait=5.0)        # block up to 5 s for the result (tests, tools)
 """
 
 from __future__ import annotations
 
 import itertools
 import os
+import threading
+import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -117,8 +127,12 @@ def check_tree(path: str | Path, shots: Any, problems: Problems) -> TreeDoc:
 class Director:
     """Ticks a tree file's behaviour tree and owns the active shot (see module docstring)."""
 
-    def __init__(self, tree_path: str | Path, shots: Any, shot_dirs: list[str] | None = None):
+    def __init__(self, tree_path: str | Path, shots: Any, shot_dirs: list[str] | None = None,
+                 reload_timeout_s: float = 2.0):
         self.path = str(tree_path)
+        #: a background reload still running after this many seconds is given up
+        self.reload_timeout_s = float(reload_timeout_s)
+        self._pending: _PendingReload | None = None
         self.shots = shots
         self.shot_dirs = shot_dirs
         self.ctx = DirectorContext()
@@ -157,14 +171,19 @@ class Director:
         dirs = _shot_dirs(shots)
         return cls(tree_path, shots, dirs)
 
-    def _compile(self, path: str) -> tuple[TreeDoc, Any]:
+    def _check(self, path: str, shots: Any) -> tuple[TreeDoc, Any]:
+        """Read, parse and check a tree file (touches no shared state: safe on any thread);
+        returns the doc and its XML."""
         problems = Problems()
-        doc = check_tree(path, self.shots, problems)
+        doc = check_tree(path, shots, problems)
         problems.raise_if_any()
         if doc.main is None:
             raise UserError("this file defines only subtrees: it has no 'main:' to run", Location(path, 1, 1))
-        root = build_tree(to_xml(doc, with_model=False), ctx=self.ctx, namespace=self.namespace)
-        return doc, root
+        return doc, to_xml(doc, with_model=False)
+
+    def _compile(self, path: str) -> tuple[TreeDoc, Any]:
+        doc, xml = self._check(path, self.shots)
+        return doc, build_tree(xml, ctx=self.ctx, namespace=self.namespace)
 
     def _swap(self, compiled: tuple[TreeDoc, Any]) -> None:
         doc, root = compiled
@@ -354,32 +373,85 @@ class Director:
         """Start watching the tree, its imports and the shot files for :meth:`poll_reload`."""
         self._mtimes = self._stat(self._watched_files())
 
-    def poll_reload(self) -> list[str] | None:
-        """Reload if a watched file changed: None = nothing changed, [] = reloaded, else errors."""
-        if self._mtimes is None:
-            self.watch()
-            return None
-        now = self._stat(self._watched_files())
-        if now == self._mtimes:
-            return None
-        shots_changed = any(now.get(f) != self._mtimes.get(f) for f in now if not any(f == x for x in (self.doc.files if self.doc else [])))
-        self._mtimes = now
-        return self.reload(reload_shots=shots_changed)
+    def poll_reload(self, wait: float = 0.0) -> list[str] | None:
+        """Reload if a watched file changed, parsing off this thread (see the module docstring).
 
-    def reload(self, path: str | Path | None = None, reload_shots: bool = False) -> list[str]:
+        Returns None while nothing changed or the new files are still being parsed, [] when the
+        new tree was swapped in, else the problems (the running tree stays).  ``wait`` blocks up
+        to that many seconds for a reload in progress.
+        """
+        if self._pending is None:
+            if self._mtimes is None:
+                self.watch()
+                return None
+            now = self._stat(self._watched_files())
+            if now == self._mtimes:
+                return None
+            own = set(self.doc.files if self.doc else [])
+            shots_changed = any(now.get(f) != self._mtimes.get(f) for f in now if f not in own)
+            self._mtimes = now
+            self._pending = self._start_reload(None, shots_changed)
+        return self._finish_reload(wait)
+
+    def reload(self, path: str | Path | None = None, reload_shots: bool = False,
+               wait: float | None = None) -> list[str]:
         """Rebuild from ``path`` (default: the current file); returns problems, [] on success.
 
-        On any problem the running tree, shots and blackboard stay as they were.
+        The files are parsed on a worker thread; this call waits for it up to ``wait`` seconds
+        (default ``reload_timeout_s``).  On any problem, or when it takes longer, the running
+        tree, shots and blackboard stay as they were.
         """
-        shots = self.shots
-        try:
-            if reload_shots and self.shot_dirs:
-                from ..shots.library import ShotLibrary
+        self.request_reload(path, reload_shots)
+        res = self._finish_reload(self.reload_timeout_s if wait is None else wait, give_up=True)
+        return [] if res is None else res
 
-                shots = ShotLibrary.load(*self.shot_dirs)
+    def request_reload(self, path: str | Path | None = None, reload_shots: bool = False) -> None:
+        """Start a reload without waiting: the next :meth:`poll_reload` calls return its result
+        (a reload in flight is superseded; its result is ignored)."""
+        self._pending = self._start_reload(path, reload_shots)
+
+    def _start_reload(self, path: str | Path | None, reload_shots: bool) -> "_PendingReload":
+        target = str(path or self.path)
+        pending = _PendingReload(target, time.monotonic())
+        shots, dirs = self.shots, self.shot_dirs
+
+        def work() -> None:
+            try:
+                new_shots = shots
+                if reload_shots and dirs:
+                    from ..shots.library import ShotLibrary
+
+                    new_shots = ShotLibrary.load(*dirs)
+                pending.result = (self._check(target, new_shots), new_shots)
+            except UserError as e:
+                pending.errors = str(e).splitlines()
+            except BaseException as e:  # a reload must never stop a session
+                pending.errors = [f"{target}: reload failed: {type(e).__name__}: {e}"]
+            finally:
+                pending.done.set()
+
+        threading.Thread(target=work, name="director-reload", daemon=True).start()
+        return pending
+
+    def _finish_reload(self, wait: float, give_up: bool = False) -> list[str] | None:
+        pending = self._pending
+        assert pending is not None
+        if not pending.done.wait(max(0.0, wait)):
+            if not give_up and time.monotonic() - pending.started < self.reload_timeout_s:
+                return None
+            self._pending = None  # the worker finishes on its own; its result is ignored
+            self.last_reload_errors = [f"{pending.path}: reload gave up after {self.reload_timeout_s:g} s "
+                                       f"(the file takes too long to read); the running tree stays"]
+            return self.last_reload_errors
+        self._pending = None
+        if pending.errors is not None:
+            self.last_reload_errors = pending.errors
+            return self.last_reload_errors
+        (doc, xml), shots = pending.result
+        try:  # building touches the blackboard: it runs here, on the tick thread (~10 ms)
             old_shots, self.shots = self.shots, shots
             try:
-                compiled = self._compile(str(path or self.path))
+                root = build_tree(xml, ctx=self.ctx, namespace=self.namespace)
             except BaseException:
                 self.shots = old_shots
                 raise
@@ -387,16 +459,28 @@ class Director:
             self.last_reload_errors = str(e).splitlines()
             return self.last_reload_errors
         except Exception as e:  # a reload must never stop a session
-            self.last_reload_errors = [f"{path or self.path}: reload failed: {e}"]
+            self.last_reload_errors = [f"{pending.path}: reload failed: {e}"]
             return self.last_reload_errors
-        self._swap(compiled)
+        self._swap((doc, root))
         if self.shot is not None and self.shot not in set(self.shots.names):
             self.shot = None
         self.reloads += 1
         self.last_reload_errors = []
-        if self._mtimes is not None:
-            self._mtimes = self._stat(self._watched_files())
+        if self._mtimes is not None:  # watch newly imported files; an edit made meanwhile still counts
+            now = self._stat(self._watched_files())
+            self._mtimes = {f: self._mtimes.get(f, v) for f, v in now.items()}
         return []
+
+
+@dataclass
+class _PendingReload:
+    """A reload being read and checked on a worker thread."""
+
+    path: str
+    started: float
+    done: threading.Event = field(default_factory=threading.Event)
+    result: Any = None
+    errors: list[str] | None = None
 
 
 _NOTHING = object()

@@ -73,15 +73,15 @@ class ScenarioSource:
 
 
 class UdpSource:
-    """Live sensors over UDP (:class:`~stargazer.cues.udp.UdpCueSource`), stamped with the session clock."""
+    """Live sensors over UDP (:class:`~stargazer.cues.udp.UdpInstructorSource`), stamped with the session clock."""
 
     live = True
     duration = None
 
     def __init__(self, duration: float | None = None, **udp_kwargs):
-        from ..cues.udp import UdpCueSource
+        from ..cues.udp import UdpInstructorSource
 
-        self.udp = UdpCueSource(**udp_kwargs)
+        self.udp = UdpInstructorSource(**udp_kwargs)
         self.name = "udp"
         self.duration = duration
         self._t0 = time.monotonic()
