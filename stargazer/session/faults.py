@@ -9,8 +9,10 @@ clean one only where the fault is::
     planner = FailingPlanner(CameraPlanner(), start=40, n=15, mode="fail")  # or "raise"
     backend = FailingBackend(PyBulletBackend(), t0=4.0, length=0.3, clock=lambda: session.t_now)
     director = FailingDirector(director, start=90, n=20)
+    src = PacketPath(ScenarioSource("smoke"), start=3.0, length=2.0, fault="nobody")  # real UDP input path
+    director = HostileReload(director, start=90, kind="bomb")   # a hostile tree file hot-reloaded
 
-:data:`FAULTS` lists the fault cases the benchmark and the tests run.
+:func:`fault_cases` lists the fault cases the benchmark and the tests run.
 """
 
 from __future__ import annotations
@@ -104,6 +106,103 @@ class Shuffle(_Wrap):
                 out.append(f)
                 self.duplicated += 1
         return out + released
+
+
+class PacketPath(_Wrap):
+    """The frames travel as datagrams through the real UDP input path
+    (:meth:`UdpInstructorSource.feed <stargazer.cues.udp.UdpInstructorSource.feed>`, no socket),
+    as our JSON states with a rising ``seq``; in the window a packet-level fault:
+
+    ``"oversize"``: a 65,000-byte Kinect datagram (text without ``=``) beside every frame;
+    ``"restart"``: the sender restarts, its ``seq`` from 0 again (it was at 1000+);
+    ``"nobody"``: the Kinect tracker sees no one and sends its person count ``0`` instead;
+    ``"still"``: the instructor stands still: the same Kinect text, byte for byte, every frame;
+    ``"jump"``: every 5th frame the whole skeleton is 3 m off (a tracker glitch).
+    """
+
+    FAULTS = ("oversize", "restart", "nobody", "still", "jump")
+
+    def __init__(self, inner, start: float, length: float, fault: str):
+        from ..cues.udp import UdpInstructorSource
+
+        super().__init__(inner)
+        if fault not in self.FAULTS:
+            raise ValueError(f"unknown packet fault {fault!r}")
+        self.t0, self.length, self.fault = float(start), float(length), fault
+        self.udp = UdpInstructorSource(bind=False)
+        self._seq = 1000
+        self._k = 0
+        self._still: bytes | None = None
+        self.injected = 0
+
+    def poll(self, t):
+        import json
+
+        from ..cues.udp import kinect_text
+
+        for f in self.inner.poll(t):
+            inside = self.t0 <= f.t < self.t0 + self.length
+            if inside and self.fault == "restart" and self._seq >= 1000:
+                self._seq = 0
+                self.injected += 1
+            if inside and self.fault == "nobody":
+                self.udp.feed("kinect", b"0", t=f.t)
+                self.injected += 1
+                continue
+            if inside and self.fault == "still":
+                self._still = self._still or kinect_text(f)
+                self.udp.feed("kinect", self._still, t=f.t)
+                self.injected += 1
+                continue
+            self._k += 1
+            if inside and self.fault == "jump" and self._k % 5 == 0:
+                f = dataclasses.replace(f, joints={k: np.asarray(v) + np.array([0.0, 3.0, 0.0]) for k, v in f.joints.items()})
+                self.injected += 1
+            if inside and self.fault == "oversize":
+                self.udp.feed("kinect", b"A" * 65000, t=f.t)
+                self.injected += 1
+            d = {k: v for k, v in f.to_dict().items() if v not in (None, [], {})}
+            d.pop("t", None)
+            self.udp.feed("json", json.dumps({**d, "type": "state", "seq": self._seq}).encode(), t=f.t)
+            self._seq += 1
+        return self.udp.take()
+
+    @property
+    def stats(self) -> dict:
+        return self.udp.stats
+
+
+class HostileReload(_Wrap):
+    """At director tick ``start`` a hostile tree file is hot-reloaded (``request_reload``):
+    ``kind`` ``"bomb"`` (aliases 7 deep, 9 wide), ``"deep"`` (5,000 nested ``[``) or ``"nul"``
+    (a NUL byte).  The running tree must stay, the ticks go on."""
+
+    TEXTS = {
+        "bomb": "\n".join(['a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+                          + [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]" for i in range(1, 8)]
+                          + ["main: *a7", ""]),
+        "deep": "main: " + "[" * 5000 + "]" * 5000 + "\n",
+        "nul": "main:\n  - sequence:\x00\n",
+    }
+
+    def __init__(self, inner, start: int, kind: str = "bomb"):
+        import tempfile
+
+        super().__init__(inner)
+        self.first, self.kind = int(start), kind
+        self.ticks = 0
+        self._dir = tempfile.TemporaryDirectory(prefix="stargazer-hostile-")
+        self.path = f"{self._dir.name}/{kind}.yaml"
+        with open(self.path, "w", encoding="utf-8") as fh:
+            fh.write(self.TEXTS[kind])
+        self.injected = 0
+
+    def tick(self, cues, feedback=None):
+        if self.ticks == self.first:
+            self.inner.request_reload(self.path)
+            self.injected += 1
+        self.ticks += 1
+        return self.inner.tick(cues, feedback)
 
 
 class FailingPlanner(_Wrap):
@@ -200,6 +299,11 @@ def fault_cases(t0: float = 3.0) -> list[FaultCase]:
         FaultCase("NaN joints", "source", lambda s: Corrupt(s, t0, 3.0, "nan"), t0 + 3.0),
         FaultCase("out-of-range joints", "source", lambda s: Corrupt(s, t0, 3.0, "range"), t0 + 3.0),
         FaultCase("reorder + duplicate", "source", lambda s: Shuffle(s, t0, 4.0, seed=1), t0 + 4.0),
+        FaultCase("oversize datagrams", "source", lambda s: PacketPath(s, t0, 2.0, "oversize"), t0 + 2.0),
+        FaultCase("sender restart", "source", lambda s: PacketPath(s, t0, 2.0, "restart"), t0 + 2.0),
+        FaultCase("nobody in view (0)", "source", lambda s: PacketPath(s, t0, 2.0, "nobody"), t0 + 2.0),
+        FaultCase("still instructor 3 s", "source", lambda s: PacketPath(s, t0, 3.0, "still"), t0 + 3.0),
+        FaultCase("skeleton jumps 3 m", "source", lambda s: PacketPath(s, t0, 3.0, "jump"), t0 + 3.0),
         FaultCase("solver fails 3 cycles", "planner", lambda p: FailingPlanner(p, cyc(t0), 3, "fail"), t0 + 0.3),
         FaultCase("solver fails 20 cycles", "planner", lambda p: FailingPlanner(p, cyc(t0), 20, "fail"), t0 + 2.0),
         FaultCase("planner raises 5 cycles", "planner", lambda p: FailingPlanner(p, cyc(t0), 5, "raise"), t0 + 0.5),
@@ -207,4 +311,5 @@ def fault_cases(t0: float = 3.0) -> list[FaultCase]:
         FaultCase("backend raises 0.3 s", "backend", lambda b: FailingBackend(b, t0, 0.3), t0 + 0.3),
         FaultCase("backend raises 2 s", "backend", lambda b: FailingBackend(b, t0, 2.0), t0 + 2.0),
         FaultCase("director raises 1 s", "director", lambda d: FailingDirector(d, int(t0 * 30), 30), t0 + 1.0),
+        FaultCase("hostile YAML reload", "director", lambda d: HostileReload(d, int(t0 * 30), "bomb"), t0 + 0.5),
     ]
