@@ -10,7 +10,7 @@ import pytest
 
 from stargazer.session.bench_faults import run_case
 from stargazer.session.faults import (Corrupt, Dropout, FailingBackend, FailingDirector, FailingPlanner, FaultCase,
-                                      Shuffle, fault_cases)
+                                      HostileReload, PacketPath, Shuffle, fault_cases)
 
 pytestmark = pytest.mark.slow
 
@@ -106,8 +106,51 @@ def test_backend_raising_stops_recovers_and_resyncs():
     assert _resumed_after(s, 5.5) and row["errors_by_stage"]["backend"] > 10
 
 
+def test_udp_input_faults_and_a_hostile_reload(tmp_path):
+    """Issue #12 through the real UDP input path: an oversize datagram, a sender restart, a
+    skeleton jumping 3 m, a still instructor, the tracker's `0` (nobody in view), and a hostile
+    tree file hot-reloaded, in one take."""
+    w = {}
+
+    def keep(key, wrapper):
+        w[key] = wrapper
+        return wrapper
+
+    cases = [
+        FaultCase("oversize", "source", lambda s: keep("oversize", PacketPath(s, 1.0, 0.5, "oversize")), 1.5),
+        FaultCase("restart", "source", lambda s: keep("restart", PacketPath(s, 1.5, 0.5, "restart")), 2.0),
+        FaultCase("jump", "source", lambda s: keep("jump", PacketPath(s, 2.5, 1.0, "jump")), 3.5),
+        FaultCase("still", "source", lambda s: keep("still", PacketPath(s, 4.0, 1.5, "still")), 5.5),
+        FaultCase("nobody", "source", lambda s: keep("nobody", PacketPath(s, 6.0, 1.0, "nobody")), 7.0),
+        FaultCase("hostile", "director", lambda d: keep("yaml", HostileReload(d, 60, "bomb")), 2.5),
+    ]
+    row = run_case(cases, duration=9.0, out=tmp_path)
+    _healthy(row)
+    s = row["session"]
+    from stargazer.session.log import read_topics
+
+    frames = read_topics(tmp_path / "session.mcap", ["/instructor"])["/instructor"]
+    st = {k: w[k].stats for k in ("oversize", "restart", "jump", "still", "nobody")}
+    assert st["oversize"]["oversize"] == w["oversize"].injected >= 10
+    assert st["restart"]["sender_restarts"] == 1 and st["restart"]["dropped"] == 0
+    assert st["jump"]["implausible"] == w["jump"].injected >= 5 and st["jump"]["dropped"] == st["jump"]["implausible"]
+    assert st["still"]["dropped"] == 0 and w["still"].injected >= 40
+    assert st["nobody"]["dropped"] == 0 and w["nobody"].injected >= 25
+    heads = [f["joints"]["head"][1] for f in frames if "head" in f["joints"]]
+    assert max(heads) - min(heads) < 1.0                    # no 3 m glitch reached the detectors
+    lost = [c["t"] for c in s.records["/cues"] if c["flags"].get("subject_lost")]
+    assert lost and 6.0 < min(lost) < 6.8 and max(lost) < 7.3  # the `0` packets: subject lost, then back
+    assert any(d["kind"] == "hold" and 6.0 < d["t"] < 7.3 for d in s.records["/director/shot"])
+    assert not [e for e in s.events if e["kind"] == "stop"]  # a still instructor is no dead sensor
+    errors = [e for e in s.events if e["kind"] == "reload_error"]
+    assert len(errors) == 1 and 2.0 <= errors[0]["t"] <= 2.6 and "alias bomb" in errors[0]["message"]
+    assert errors[0]["message"].startswith(w["yaml"].path + ":")
+    assert not [e for e in s.events if e["kind"] == "reload"]
+
+
 def test_the_benchmark_covers_every_fault_of_the_issue():
     names = " | ".join(c.name for c in fault_cases())
     for word in ("dropout 0.1 s", "dropout 5 s", "NaN", "out-of-range", "reorder + duplicate", "solver fails",
-                 "planner raises", "backend raises"):
+                 "planner raises", "backend raises", "oversize", "sender restart", "nobody in view", "still instructor",
+                 "skeleton jumps", "hostile YAML"):
         assert word in names
