@@ -17,6 +17,7 @@ TARGETS: dict[str, tuple[str, str]] = {
     "session": ("stargazer.session.bench", "real-time factor, memory and scores of whole sessions"),
     "transport": ("stargazer.session.bench_transport", "Zenoh pub->sub latency and message rates"),
     "robot": ("stargazer.robot.bench_franky", "franky-sim tracking: streaming our Ruckig output vs. franky's own waypoints"),
+    "input": ("stargazer.cues.bench_input", "live input: Kinect parse, hostile YAML, arrival stamps, UDP flood"),
     "faults": ("stargazer.session.bench_faults", "fault injection: violations, recoveries, continuity"),
 }
 

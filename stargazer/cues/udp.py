@@ -38,6 +38,7 @@ from __future__ import annotations
 import select
 import socket
 import struct
+import sys
 import threading
 import time
 from collections import deque
@@ -111,7 +112,7 @@ class UdpInstructorSource:
                  host: str = "127.0.0.1", calibration: KinectCalibration | str | None = None,
                  mirror_handedness: bool = False, hand_stale_s: float = 0.25, clock=time.monotonic,
                  bind: bool = True, max_packet: int = MAX_PACKET_BYTES, queue_size: int = 1024,
-                 restart_window: int = 64, restart_silence_s: float = 1.0, parse_share: float = 0.5,
+                 restart_window: int = 64, restart_silence_s: float = 1.0, parse_share: float = 0.3,
                  plausibility=None):
         self.host = host
         self.calibration = KinectCalibration.load(calibration) if isinstance(calibration, str) else (calibration or KinectCalibration())
@@ -137,11 +138,12 @@ class UdpInstructorSource:
                     self.close()
                     raise UserError(f"cannot listen for {name} packets on {host}:{port}: {err.strerror} "
                                     f"(choose another port, or 0 for any free one)") from None
-                if _SO_TIMESTAMPNS is not None:
-                    try:
-                        s.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
-                    except OSError:
-                        pass
+                for opt in (_SO_TIMESTAMPNS, _SO_RXQ_OVFL):
+                    if opt is not None:
+                        try:
+                            s.setsockopt(socket.SOL_SOCKET, opt, 1)
+                        except OSError:
+                            pass
                 s.setblocking(False)
                 self._socks[name] = s
                 self.ports[name] = s.getsockname()[1]
@@ -150,7 +152,8 @@ class UdpInstructorSource:
             plausibility = PlausibilityGate(plausibility)
         self.gate = plausibility
         self._counts = {"received": 0, "accepted": 0, "dropped": 0, **{r: 0 for r in REASONS},
-                        "sender_restarts": 0, "frames_lost": 0}
+                        "sender_restarts": 0, "frames_lost": 0, "kernel_dropped": 0}
+        self._kernel_seen: dict[str, int] = {}
         self._by_stream = {name: {"received": 0, "accepted": 0, "dropped": 0} for name in STREAMS}
         self._hands: tuple[float, Packet] | None = None
         self._pending: list[Utterance] = []
@@ -180,8 +183,9 @@ class UdpInstructorSource:
     @property
     def stats(self) -> dict:
         """Counts: received = accepted + dropped; dropped = the sum over :data:`REASONS`.
-        ``sender_restarts`` (accepted packets that restarted a sender's ``seq``) and
-        ``frames_lost`` (frames the queue had no room for) are counted besides."""
+        Counted besides: ``sender_restarts`` (accepted packets that restarted a sender's
+        ``seq``), ``frames_lost`` (frames the queue had no room for) and ``kernel_dropped``
+        (datagrams the kernel dropped before we could read them, where it reports them)."""
         with self._lock:
             out = dict(self._counts)
             out["by_stream"] = {k: dict(v) for k, v in self._by_stream.items()}
@@ -194,8 +198,6 @@ class UdpInstructorSource:
             raise ValueError(f"unknown stream {stream!r}")
         t = self.now() if t is None else t
         t = max(t, self._last_t)
-        self._counts["received"] += 1
-        self._by_stream[stream]["received"] += 1
         if len(data) > self.max_packet:  # the cap comes before any parsing
             self._drop(stream, "oversize")
             return
@@ -213,20 +215,24 @@ class UdpInstructorSource:
         except Exception:  # a parser bug must not take the session down: count it as malformed
             self._drop(stream, "malformed")
             return
-        if restart:
-            self._counts["sender_restarts"] += 1
         if restart or (pkt.kind == "state" and pkt.joints == {}):
             self.gate.reset()  # a restarted sender, or nobody in view: the next body is a new track
         self._order[stream].accept(pkt, digest, t)
-        self._counts["accepted"] += 1
-        self._by_stream[stream]["accepted"] += 1
+        with self._lock:  # counts change together: stats never sees received != accepted + dropped
+            self._counts["received"] += 1
+            self._counts["accepted"] += 1
+            self._counts["sender_restarts"] += restart
+            self._by_stream[stream]["received"] += 1
+            self._by_stream[stream]["accepted"] += 1
         self._last_t = t
         self._use(pkt, t)
 
     def _drop(self, stream: str, reason: str) -> None:
-        self._counts["dropped"] += 1
-        self._counts[reason] += 1
-        self._by_stream[stream]["dropped"] += 1
+        with self._lock:
+            for key in ("received", "dropped", reason):
+                self._counts[key] += 1
+            self._by_stream[stream]["received"] += 1
+            self._by_stream[stream]["dropped"] += 1
 
     def _parse(self, stream: str, data: bytes) -> Packet:
         if stream == "json":
@@ -288,6 +294,8 @@ class UdpInstructorSource:
 
     # ------------------------------------------------------------------ reader thread
     def _read_loop(self) -> None:
+        # Only this thread parses and touches the parse state; the lock guards the queue.
+        _lower_priority(READER_NICE)
         socks = {s: name for name, s in self._socks.items()}
         watch = list(socks) + [self._wake_r]
         window_start, busy = self._clock(), 0.0
@@ -302,27 +310,36 @@ class UdpInstructorSource:
                 name = socks[s]
                 for _ in range(64):
                     try:
-                        data, arrival = _receive(s, self._clock)
+                        data, arrival, lost = _receive(s, self._clock)
                     except (BlockingIOError, InterruptedError):
                         break
                     except OSError:
                         break
-                    t = arrival - self._t0
+                    if lost is not None:
+                        self._kernel_drops(name, lost)
                     now = self._clock()
                     if now - window_start > 0.2:
                         window_start, busy = now, 0.0
-                    with self._lock:
-                        if busy > self.parse_share * max(now - window_start, 0.02):
-                            self._counts["received"] += 1
-                            self._by_stream[name]["received"] += 1
-                            self._drop(name, "flood")
-                            continue
-                        self.feed(name, data, t)
-                        self._hand_over()
+                    if busy > self.parse_share * max(now - window_start, 0.02):
+                        self._drop(name, "flood")
+                        continue
+                    self.feed(name, data, arrival - self._t0)
+                    if self._out:
+                        with self._lock:
+                            self._hand_over()
                     busy += self._clock() - now
+            self._flush(self.now())
+            if self._out:
+                with self._lock:
+                    self._hand_over()
+
+    def _kernel_drops(self, name: str, total: int) -> None:
+        """The socket's count of datagrams the kernel dropped (its buffer was full)."""
+        seen = self._kernel_seen.get(name, 0)
+        if total > seen:
             with self._lock:
-                self._flush(self.now())
-                self._hand_over()
+                self._counts["kernel_dropped"] += total - seen
+            self._kernel_seen[name] = total
 
     def _hand_over(self) -> None:
         """Move made frames to the queue (lock held); the oldest go when it is full."""
@@ -392,30 +409,54 @@ class UdpInstructorSource:
         self.close()
 
 
+#: the reader thread runs this much nicer than the process (Linux: per thread), so under a flood
+#: the CPU goes to the control loop first
+READER_NICE = 5
+
+
+def _lower_priority(nice: int) -> None:
+    import os
+
+    try:
+        tid = threading.get_native_id()
+        os.setpriority(os.PRIO_PROCESS, tid, os.getpriority(os.PRIO_PROCESS, tid) + nice)
+    except (AttributeError, OSError):
+        pass
+
+
 def _digest(data: bytes) -> bytes:
     import hashlib
 
     return hashlib.blake2b(data, digest_size=8).digest()
 
 
-_SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", None)
-_TS_SPACE = socket.CMSG_SPACE(16) if hasattr(socket, "CMSG_SPACE") else 0
+_LINUX = sys.platform.startswith("linux")
+#: the kernel's receive time of each datagram (Python's socket module lacks the name; 35 on Linux)
+_SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35 if _LINUX else None)
+#: Linux: a datagram queued after drops carries the socket's count of kernel drops (40 there)
+_SO_RXQ_OVFL = getattr(socket, "SO_RXQ_OVFL", 40 if _LINUX else None)
+_ANC_SPACE = socket.CMSG_SPACE(16) + socket.CMSG_SPACE(4) if hasattr(socket, "CMSG_SPACE") else 0
 
 
-def _receive(sock: socket.socket, clock) -> tuple[bytes, float]:
-    """One datagram and its arrival on ``clock``: the kernel's receive time where the socket
-    gives it (``SO_TIMESTAMPNS``, mapped onto ``clock`` by its age), else the time of the read."""
-    if _SO_TIMESTAMPNS is None or not _TS_SPACE:
-        data = sock.recv(MAX_RECV)
-        return data, clock()
-    data, anc, _flags, _addr = sock.recvmsg(MAX_RECV, _TS_SPACE)
+def _receive(sock: socket.socket, clock) -> tuple[bytes, float, int | None]:
+    """One datagram, its arrival on ``clock`` and the socket's kernel-drop count (or None).
+
+    The arrival is the kernel's receive time where the socket gives it (``SO_TIMESTAMPNS``,
+    mapped onto ``clock`` by its age), else the time of the read."""
+    if _SO_TIMESTAMPNS is None or not _ANC_SPACE:
+        return sock.recv(MAX_RECV), clock(), None
+    data, anc, _flags, _addr = sock.recvmsg(MAX_RECV, _ANC_SPACE)
     now, wall = clock(), time.time()
+    arrival, lost = now, None
     for level, kind, raw in anc:
-        if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS and len(raw) >= 16:
+        if level != socket.SOL_SOCKET:
+            continue
+        if kind == _SO_TIMESTAMPNS and len(raw) >= 16:
             sec, nsec = struct.unpack("qq", raw[:16])
-            age = wall - (sec + nsec * 1e-9)
-            return data, now - min(max(age, 0.0), 10.0)
-    return data, now
+            arrival = now - min(max(wall - (sec + nsec * 1e-9), 0.0), 10.0)
+        elif kind == _SO_RXQ_OVFL and len(raw) >= 4:
+            lost = struct.unpack("I", raw[:4])[0]
+    return data, arrival, lost
 
 
 MAX_RECV = 65536
