@@ -147,7 +147,7 @@ STATE_SCHEMA: dict = {
     "type": "object",
     "properties": {
         "type": {"enum": ["state", "utterance"], "default": "state"},
-        "seq": {"type": "integer", "minimum": 0, "description": "per-sender counter; repeats and regressions are dropped"},
+        "seq": {"type": "integer", "minimum": 0, "description": "per-sender counter; repeats and small regressions are dropped, a large one is a sender restart"},
         "t": {"type": "number", "minimum": 0, "description": "sender clock, seconds; used for ordering when seq is absent"},
         "joints": {"type": "object", "propertyNames": {"enum": list(JOINTS)},
                    "additionalProperties": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},

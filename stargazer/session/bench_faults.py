@@ -1,8 +1,10 @@
 """``stargazer bench faults``: each injected fault on a short take, and what it did to the take.
 
 For every case of :func:`~stargazer.session.faults.fault_cases` (sensor dropouts of 0.1-5 s,
-NaN and out-of-range joints, reordered and duplicated packets, a solver failing N cycles, a
-planner raising or returning NaN, a backend raising, a director raising) it runs the same
+NaN and out-of-range joints, reordered and duplicated packets; through the real UDP input path
+an oversize datagram, a sender restart, the tracker's ``0`` (nobody in view), a still
+instructor and a 3 m skeleton jump; a solver failing N cycles, a planner raising or returning
+NaN, a backend raising, a director raising, a hostile YAML file hot-reloaded) it runs the same
 scenario with the real stages, one of them wrapped, and reports limit violations (1 kHz),
 exceptions escaping the session (must be 0), exceptions caught, arm stops, and whether the
 take went on after the fault.  The clean take is the first row, for comparison::
