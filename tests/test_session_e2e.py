@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from stargazer.cli import main
-from stargazer.session.log import read_log, read_topics
+from stargazer.session.outputs.log import read_log, read_topics
 
 pytestmark = pytest.mark.slow
 
@@ -42,10 +42,13 @@ def test_end_to_end_take_writes_every_output(tmp_path):
     meta = rec["/session/meta"][0]
     duration = meta["duration"]
     assert meta["scenario"] == "smoke" and meta["backend"] == "pybullet" and duration == 10.0
-    # 1 kHz commands, batched per planner period, cover the whole take without gaps
+    # 1 kHz commands, batched per planner period, cover the whole take without gaps, then brake to rest
     cmds = rec["/robot/command"]
     q = np.array([row for c in cmds for row in c["q"]])
-    assert q.shape == (round(duration * 1000), 7)
+    dq = np.array([row for c in cmds for row in c["dq"]])
+    n = round(duration * 1000)
+    assert q.shape[1] == 7 and n <= len(q) <= n + 3000
+    assert np.abs(dq[-1]).max() < 1e-6  # the take ends with the arm at rest, as the robot node does
     assert np.max(np.abs(np.diff(q, axis=0))) < 2.61 * 0.001 + 1e-9  # never faster than the arm allows
     assert len(rec["/cues"]) == pytest.approx(duration * 30, abs=2)  # a director tick each 1/30 s
     assert len(rec["/planner"]) == pytest.approx(duration * 10, abs=1)
@@ -76,7 +79,7 @@ def test_end_to_end_take_writes_every_output(tmp_path):
         assert tr["settle_s"] is None or 0 <= tr["settle_s"] <= 10.0
     assert 50 < m["peak_rss_mb"] < 1536
 
-    from stargazer.session.video import video_info
+    from stargazer.session.outputs.video import video_info
 
     frames = round(duration * fps)
     for name in ("video.mp4", "video_overlay.mp4"):
@@ -142,3 +145,37 @@ def test_sigkill_leaves_a_log_readable_to_its_last_second(tmp_path):
         assert last >= t_seen - 1.0, (topic, last, t_seen)
     assert not any(r.topic == "/session/event" and r.data["kind"] == "end" for r in recs)
     assert not (out / "metrics.json").exists()
+
+
+def test_a_live_take_drops_pictures_not_control_ticks_when_rendering_is_slow(tmp_path):
+    """A renderer three frame periods slow: the take keeps the wall clock, the video repeats pictures."""
+    import time as _time
+
+    from stargazer.robot.registry import make_backend
+    from stargazer.session import ScenarioSource, SessionConfig, build_session
+
+    class SlowRender:
+        def __init__(self, inner):
+            self.inner = inner
+
+        def __getattr__(self, name):
+            return getattr(self.inner, name)
+
+        def render(self, fov_deg=60.0, width=640, height=360):
+            _time.sleep(0.2)
+            return self.inner.render(fov_deg=fov_deg, width=width, height=height)
+
+    cfg = SessionConfig(out=tmp_path, realtime=True, duration=4.0, fps=15.0, size=(160, 90), render_process=False,
+                        overlay=False, timeline=False, progress=False, scenario_name="smoke")
+    backend = SlowRender(make_backend("pybullet", render_size=(160, 90), egl=False))
+    result = build_session(cfg, source=ScenarioSource("smoke"), backend=backend).run()
+    m = result.metrics
+    assert m["video_frames_dropped"] > 0 and m["live"]["video_frames_dropped"] == m["video_frames_dropped"]
+    # every slot of the video is there: rendered, or the previous picture repeated for a dropped one
+    assert m["video_frames"] == pytest.approx(4.0 * 15.0, abs=2)
+    # the control loop kept its ticks: every planner tick ran, and every 1 kHz command was sent
+    rec = read_topics(tmp_path / "session.mcap", ["/planner", "/robot/command"])
+    assert len(rec["/planner"]) == 40
+    assert sum(len(c["q"]) for c in rec["/robot/command"]) >= 4000
+    events = [e for e in result.events if e["kind"] == "video"]
+    assert events and "dropped" in events[0]["message"]
