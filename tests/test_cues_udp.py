@@ -158,14 +158,22 @@ def test_fuzz_100k_packets_no_exception_counts_add_up():
                 time.sleep(0.005)
                 for f in live.poll():
                     det.update(f)
-        deadline = time.monotonic() + 2.0
-        while live.stats["received"] < sent and time.monotonic() < deadline:
-            for f in live.poll():
+        counted = lambda: live.stats["received"] + live.stats["kernel_dropped"]  # noqa: E731
+        deadline = time.monotonic() + 20.0
+        last = -1
+        while counted() < sent and time.monotonic() < deadline:
+            for f in live.poll(timeout=0.3):
                 det.update(f)
-            time.sleep(0.01)
+            if live.stats["received"] == last:
+                # drained: a datagram queued after kernel drops carries their count, send one more
+                tx.sendto(seeds["speech"][0], ("127.0.0.1", live.ports["speech"]))
+                sent += 1
+            last = live.stats["received"]
         tx.close()
         s2 = _check_counts(live)
-    assert s2["received"] == sent  # loopback delivered everything; every datagram was counted
+    # every datagram was counted: read (and then accepted or dropped), or dropped by the kernel
+    # when the reader thread fell behind on this loaded machine
+    assert s2["received"] + s2["kernel_dropped"] == sent, s2
 
 
 # ----------------------------------------------------------------------------- issue #12

@@ -127,7 +127,7 @@ def test_udp_input_faults_and_a_hostile_reload(tmp_path):
     row = run_case(cases, duration=9.0, out=tmp_path)
     _healthy(row)
     s = row["session"]
-    from stargazer.session.log import read_topics
+    from stargazer.session.outputs.log import read_topics
 
     frames = read_topics(tmp_path / "session.mcap", ["/instructor"])["/instructor"]
     st = {k: w[k].stats for k in ("oversize", "restart", "jump", "still", "nobody")}

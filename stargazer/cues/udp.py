@@ -131,7 +131,7 @@ class UdpInstructorSource:
                     continue
                 s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
                 try:
-                    s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+                    s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
                     s.bind((host, int(port)))
                 except OSError as err:
                     s.close()

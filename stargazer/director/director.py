@@ -16,9 +16,9 @@ the active shot's ``min_dwell`` has passed, or at once when the shot node says
 the library's nearest safe framing.
 
 Hot reload: :meth:`watch` records the tree file, the files it imports and the shot files;
-:meth:`poll_reload` (call it between ticks) notices when one changed and reads, parses and
-checks the files on a worker thread, never the tick thread; a later ``poll_reload`` swaps the
-new tree in, keeping the blackboard and the cue timers.  An invalid edit keeps the running tree
+:meth:`poll_reload` (call it between ticks) notices when one changed (so does a watcher thread,
+every 0.1 s) and reads, parses and checks the files on a worker thread, never the tick thread;
+a later ``poll_reload`` swaps the new tree in, keeping the blackboard and the cue timers.  An invalid edit keeps the running tree
 and returns the problems; a reload that takes longer than ``reload_timeout_s`` (2 s) is given
 up, reported, and the running tree stays::
 
@@ -35,6 +35,7 @@ import itertools
 import os
 import threading
 import time
+import weakref
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -133,6 +134,11 @@ class Director:
         #: a background reload still running after this many seconds is given up
         self.reload_timeout_s = float(reload_timeout_s)
         self._pending: _PendingReload | None = None
+        self._reload_lock = threading.RLock()
+        #: how often the watcher thread (started by :meth:`watch`) looks at the files
+        self.watch_interval_s = 0.1
+        self._watcher: threading.Thread | None = None
+        self._watch_stop = threading.Event()
         self.shots = shots
         self.shot_dirs = shot_dirs
         self.ctx = DirectorContext()
@@ -203,6 +209,7 @@ class Director:
 
     def close(self) -> None:
         """Release the tree and this director's blackboard variables."""
+        self._watch_stop.set()
         if self.root is not None:
             dispose_tree(self.root)
             self.root = None
@@ -370,8 +377,31 @@ class Director:
         return out
 
     def watch(self) -> None:
-        """Start watching the tree, its imports and the shot files for :meth:`poll_reload`."""
-        self._mtimes = self._stat(self._watched_files())
+        """Start watching the tree, its imports and the shot files for :meth:`poll_reload`.
+
+        A watcher thread looks at the files every ``watch_interval_s`` (0.1 s) and starts the
+        off-thread parse as soon as one changed, so the result is usually ready by the next
+        ``poll_reload``."""
+        with self._reload_lock:
+            self._mtimes = self._stat(self._watched_files())
+        if self._watcher is None or not self._watcher.is_alive():
+            self._watch_stop.clear()
+            self._watcher = threading.Thread(target=_watch_loop, args=(weakref.ref(self), self._watch_stop),
+                                             name="director-watch", daemon=True)
+            self._watcher.start()
+
+    def _check_files(self) -> None:
+        """Start a reload if a watched file changed and none is in flight (any thread)."""
+        if self._pending is not None or self._mtimes is None:
+            return
+        now = self._stat(self._watched_files())
+        with self._reload_lock:
+            if self._pending is not None or self._mtimes is None or now == self._mtimes:
+                return
+            own = set(self.doc.files if self.doc else [])
+            shots_changed = any(now.get(f) != self._mtimes.get(f) for f in now if f not in own)
+            self._mtimes = now
+            self._pending = self._start_reload(None, shots_changed)
 
     def poll_reload(self, wait: float = 0.0) -> list[str] | None:
         """Reload if a watched file changed, parsing off this thread (see the module docstring).
@@ -380,17 +410,12 @@ class Director:
         new tree was swapped in, else the problems (the running tree stays).  ``wait`` blocks up
         to that many seconds for a reload in progress.
         """
+        if self._mtimes is None:
+            self.watch()
+            return None
+        self._check_files()
         if self._pending is None:
-            if self._mtimes is None:
-                self.watch()
-                return None
-            now = self._stat(self._watched_files())
-            if now == self._mtimes:
-                return None
-            own = set(self.doc.files if self.doc else [])
-            shots_changed = any(now.get(f) != self._mtimes.get(f) for f in now if f not in own)
-            self._mtimes = now
-            self._pending = self._start_reload(None, shots_changed)
+            return None
         return self._finish_reload(wait)
 
     def reload(self, path: str | Path | None = None, reload_shots: bool = False,
@@ -408,7 +433,8 @@ class Director:
     def request_reload(self, path: str | Path | None = None, reload_shots: bool = False) -> None:
         """Start a reload without waiting: the next :meth:`poll_reload` calls return its result
         (a reload in flight is superseded; its result is ignored)."""
-        self._pending = self._start_reload(path, reload_shots)
+        with self._reload_lock:
+            self._pending = self._start_reload(path, reload_shots)
 
     def _start_reload(self, path: str | Path | None, reload_shots: bool) -> "_PendingReload":
         target = str(path or self.path)
@@ -439,11 +465,13 @@ class Director:
         if not pending.done.wait(max(0.0, wait)):
             if not give_up and time.monotonic() - pending.started < self.reload_timeout_s:
                 return None
-            self._pending = None  # the worker finishes on its own; its result is ignored
+            with self._reload_lock:
+                self._pending = None  # the worker finishes on its own; its result is ignored
             self.last_reload_errors = [f"{pending.path}: reload gave up after {self.reload_timeout_s:g} s "
                                        f"(the file takes too long to read); the running tree stays"]
             return self.last_reload_errors
-        self._pending = None
+        with self._reload_lock:
+            self._pending = None
         if pending.errors is not None:
             self.last_reload_errors = pending.errors
             return self.last_reload_errors
@@ -466,10 +494,27 @@ class Director:
             self.shot = None
         self.reloads += 1
         self.last_reload_errors = []
-        if self._mtimes is not None:  # watch newly imported files; an edit made meanwhile still counts
-            now = self._stat(self._watched_files())
-            self._mtimes = {f: self._mtimes.get(f, v) for f, v in now.items()}
+        with self._reload_lock:
+            if self._mtimes is not None:  # watch newly imported files; an edit made meanwhile still counts
+                now = self._stat(self._watched_files())
+                self._mtimes = {f: self._mtimes.get(f, v) for f, v in now.items()}
         return []
+
+
+def _watch_loop(ref, stop: threading.Event) -> None:
+    """The watcher thread: holds its director weakly, so an unclosed director is still freed."""
+    while True:
+        d = ref()
+        if d is None:
+            return
+        interval = d.watch_interval_s
+        try:
+            d._check_files()
+        except Exception:  # a vanished file or a half-written tree: poll_reload reports it
+            pass
+        del d
+        if stop.wait(interval):
+            return
 
 
 @dataclass
