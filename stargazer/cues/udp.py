@@ -291,6 +291,7 @@ class UdpInstructorSource:
         keep = self._last_joints
         self._emit(t, Packet("state", joints=joints))
         self._last_joints = keep
+        self._last_t = max(self._last_t, t)  # stamps stay in order with the datagrams after it
 
     # ------------------------------------------------------------------ reader thread
     def _read_loop(self) -> None:
