@@ -6,6 +6,7 @@ import socket
 import time
 
 import numpy as np
+import pytest
 
 from stargazer.cues.formats import REASONS, KinectCalibration
 from stargazer.cues.udp import UdpInstructorSource, kinect_text
@@ -326,3 +327,21 @@ def test_poll_up_to_t_and_a_full_queue_loses_the_oldest():
         src.feed("kinect", text, t=i * 0.1)
     assert [round(f.t, 1) for f in src.poll(2.71)] == [2.5, 2.6, 2.7]
     assert [round(f.t, 1) for f in src.poll()] == [2.8, 2.9]
+
+
+def test_session_stamps_keep_the_spacing_and_never_run_ahead():
+    from stargazer.cues.udp import SessionStamps
+
+    clock = {"t": 100.0}
+    src = UdpInstructorSource(bind=False, clock=lambda: clock["t"])
+    text = kinect_text(_truth())
+    stamps = SessionStamps(src)
+    clock["t"] = 101.0
+    assert stamps.map([], 5.0) == [] and stamps.offset == pytest.approx(4.0)   # session t 5 s = source 1 s
+    for a in (1.01, 1.043, 1.076):
+        src.feed("kinect", text, t=a)
+    clock["t"] = 101.1
+    got = [round(f.t, 3) for f in stamps.map(src.take(), 5.1)]
+    assert got == [5.01, 5.043, 5.076]                     # arrival spacing kept, on the session clock
+    src.feed("kinect", text, t=1.2)                        # arrived after the session's now (it runs late)
+    assert [f.t for f in stamps.map(src.take(), 5.15)] == [5.15]

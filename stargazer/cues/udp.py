@@ -410,6 +410,40 @@ class UdpInstructorSource:
         self.close()
 
 
+class SessionStamps:
+    """Puts a source's arrival stamps on a session clock: ``t_session = t_source + offset``.
+
+    The offset is fixed at the first :meth:`map` (the session time ``t`` of that poll, against
+    the source's :meth:`~UdpInstructorSource.now`), so frames keep their true spacing; each stamp
+    is clamped into ``(previous stamp, t]``, so a session running late never gets frames from
+    its future, and stamps stay ordered.  After a pause, :meth:`rebase` re-anchors::
+
+        stamps = SessionStamps(udp)
+        frames = stamps.map(udp.poll(), t)     # in a session's poll(t)
+    """
+
+    def __init__(self, source: "UdpInstructorSource"):
+        self.source = source
+        self.offset: float | None = None
+        self._last = -float("inf")
+
+    def rebase(self, t: float) -> None:
+        """Session time ``t`` is now (e.g. after a pause): anchor the offset again."""
+        self.offset = t - self.source.now()
+
+    def map(self, frames: list[InstructorState], t: float) -> list[InstructorState]:
+        import dataclasses
+
+        if self.offset is None:
+            self.rebase(t)
+        out = []
+        for f in frames:
+            ts = min(t, max(self._last, f.t + self.offset))
+            self._last = ts
+            out.append(dataclasses.replace(f, t=ts))
+        return out
+
+
 #: the reader thread runs this much nicer than the process (Linux: per thread), so under a flood
 #: the CPU goes to the control loop first
 READER_NICE = 5
