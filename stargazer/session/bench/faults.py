@@ -1,8 +1,10 @@
 """``stargazer bench faults``: each injected fault on a short take, and what it did to the take.
 
 For every case of :func:`~stargazer.session.faults.injectors.fault_cases` (sensor dropouts of 0.1-5 s,
-NaN and out-of-range joints, reordered and duplicated packets, a solver failing N cycles, a
-planner raising or returning NaN, a backend raising, a director raising, the instructor
+NaN and out-of-range joints, reordered and duplicated packets; through the real UDP input
+path an oversize datagram, a sender restart, the tracker's ``0`` (nobody in view), a still
+instructor and a 3 m skeleton jump; a solver failing N cycles, a planner raising or returning
+NaN, a backend raising, a director raising, a hostile YAML file hot-reloaded, the instructor
 walking into the camera's keep-out) it runs the same scenario with the real stages, one of them
 wrapped, on both paths: the in-process session, and the sensors, director and robot nodes over
 Zenoh on loopback (:mod:`~stargazer.session.faults.nodes`), and reports limit violations (1 kHz),
