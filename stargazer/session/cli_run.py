@@ -257,7 +257,10 @@ def run(args) -> int:
         cfg.realtime = True
     if args.source == "udp":
         ports = {f"{name}_port": port for name, port in args.udp_port}
-        source = open_source("udp", None, duration=args.duration, host=args.udp_host, **ports)
+        from ..cues.params import DetectorParams
+
+        gate = DetectorParams.load(args.detectors).plausibility  # the --detectors file's plausibility section
+        source = open_source("udp", None, duration=args.duration, host=args.udp_host, plausibility=gate, **ports)
         listening = ", ".join(f"{k} {args.udp_host}:{p}" for k, p in source.udp.ports.items())
         print(f"listening for sensors over UDP: {listening}", file=sys.stderr, flush=True)
     else:

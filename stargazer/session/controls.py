@@ -1,9 +1,12 @@
 """The live controls of a take: pause, step one tick, inject a cue, reload the tree.
 
+A reload is parsed off the tick thread; its result (``reload`` or ``reload_error``) comes back at
+the director's next reload check, like an edit of the file.
+
 They come from the monitor (the web page in process, or the ``control`` topic on the bus)
 and act at director-tick boundaries::
 
-    controls = LiveControls(monitor, director, events=session_event, tree_changed=publish_tree)
+    controls = LiveControls(monitor, director, events=session_event)
     controls.poll(t)                  # apply what the monitor sent since the last tick
     waited = controls.wait(t, stop)   # while paused (and no step is owed): wall seconds waited
     cues = controls.inject(cues, t)   # injected cue flags stay on for their duration
@@ -21,11 +24,10 @@ def _field(c, name: str, default=None):
 
 
 class LiveControls:
-    def __init__(self, monitor, director, *, events: Callable, tree_changed: Callable[[], None]):
+    def __init__(self, monitor, director, *, events: Callable):
         self.monitor = monitor
         self.director = director
         self._event = events
-        self._tree_changed = tree_changed
         self.paused = False
         self.step_ticks = 0
         #: cue name -> session time until which it is held on
@@ -52,16 +54,12 @@ class LiveControls:
                 if name:
                     self.injected[str(name)] = t + float(_field(c, "duration") or 1.0)
                     self._event(t, "inject", f"cue {name} injected")
-            elif kind == "reload":
+            elif kind == "reload":  # parsed off the tick thread; the result comes back through poll_reload
                 try:
-                    errors = self.director.reload()
+                    self.director.request_reload()
+                    self._event(t, "reload_requested", "tree reload requested (monitor)")
                 except Exception as err:
-                    errors = [str(err)]
-                if errors:
-                    self._event(t, "reload_error", "; ".join(map(str, errors)))
-                else:
-                    self._event(t, "reload", "tree reloaded (monitor)")
-                    self._tree_changed()
+                    self._event(t, "reload_error", str(err))
 
     def wait(self, t: float, stopped: Callable[[], bool]) -> float:
         """Before a director tick: hold while paused (a step lets one tick through); wall seconds held."""

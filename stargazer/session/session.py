@@ -379,7 +379,7 @@ class Session:
         self.stream = GuardedStream(self.backend, self.kin, self.q0, dt=DT, keepout=self.keepout,
                                     watchdog=self.watchdog, events=self._event, faults=self._fault,
                                     write=self.log.write, log_commands=cfg.log_commands)
-        self.controls = LiveControls(self.monitor, self.director, events=self._event, tree_changed=self._publish_tree)
+        self.controls = LiveControls(self.monitor, self.director, events=self._event)
         self._camera_pos = self.kin.camera_pose(self.q0)[:3, 3]
         self._cues = None
         self._dout = None
@@ -413,7 +413,10 @@ class Session:
             while (n_steps is None or i < n_steps) and not self._interrupted:
                 t = self.t_now = i * DT
                 if sched.director(i):
-                    wall0 += self.controls.wait(t, lambda: self._interrupted)
+                    paused = self.controls.wait(t, lambda: self._interrupted)
+                    if paused:
+                        wall0 += paused
+                        self.source.rebase(t)  # a live source's stamps go on from here
                     self._director_tick(t)
                 if sched.planner(i):
                     self._planner_tick(t)

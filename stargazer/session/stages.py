@@ -62,6 +62,10 @@ class InstructorSource(Protocol):
         """The simulated sensors' settings, for the log and metrics, or None."""
         return None
 
+    def rebase(self, t: float) -> None:
+        """Session time ``t`` is now again (after a pause): a live source re-anchors its stamps."""
+        return None
+
     def close(self) -> None:
         return None
 
@@ -85,6 +89,10 @@ class DirectorStage(Protocol):
 
     def reload(self) -> list:
         return []
+
+    def request_reload(self) -> None:
+        """Start a reload without waiting; its result comes back from :meth:`poll_reload`."""
+        return None
 
     def tree_structure(self) -> dict | None:
         return None
@@ -155,7 +163,7 @@ def _none(self, *a, **k):
 def as_source(src):
     return _adapt(src, "InstructorSource", {"name": "?", "duration": None, "live": False, "provides_cues": False,
                                           "stats": {}, "cues_at": _none, "truth": _none, "expected": _none,
-                                          "sensor_model": _none, "close": _none})
+                                          "sensor_model": _none, "rebase": _none, "close": _none})
 
 
 class _PositionlessDetector(_Adapter):
@@ -180,7 +188,7 @@ def as_detector(det):
 
 def as_director(director):
     return _adapt(director, "DirectorStage", {"poll_reload": _none, "reload": lambda self: [],
-                                            "tree_structure": _none})
+                                              "request_reload": _none, "tree_structure": _none})
 
 
 def as_planner(planner):
