@@ -15,6 +15,7 @@ TARGETS: dict[str, tuple[str, str]] = {
     "director": ("stargazer.director.bench", "tick time of the default tree on a realistic cue stream"),
     "cues": ("stargazer.cues.bench", "detector latency, false activations, classifier and speech P/R"),
     "session": ("stargazer.session.bench.session", "real-time factor, memory and scores of whole sessions"),
+    "live": ("stargazer.session.bench.live", "a live UDP take at 30 Hz with video: stamps against arrival, lag, dropped frames"),
     "transport": ("stargazer.session.bench.transport", "Zenoh pub->sub latency and message rates"),
     "robot": ("stargazer.robot.bench_franky", "franky-sim tracking: streaming our Ruckig output vs. franky's own waypoints"),
     "input": ("stargazer.cues.bench_input", "live input: Kinect parse, hostile YAML, arrival stamps, UDP flood"),

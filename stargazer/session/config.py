@@ -32,6 +32,9 @@ class SessionConfig:
     #: stop after this many seconds (default: the source's duration)
     duration: float | None = None
     director_rate: float = 30.0
+    #: a live (or --realtime) take further behind the wall clock than this (s) goes on from now:
+    #: the backlog of session time is skipped, counted in metrics.live.clock_skips / skipped_s
+    max_lag: float = 0.25
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
     keepout_head: float = 0.25
     keepout_hands: float = 0.08

@@ -399,7 +399,7 @@ class Session:
         paced = cfg.realtime or self.source.live
         frame_budget = 1.0 / cfg.fps  # a live take this far behind the wall clock skips its next picture
         self._lag: list[float] = []  # seconds behind the wall clock at planner ticks (live takes)
-        self._lag_warned = False
+        self._skips, self._skipped_s = 0, 0.0
         bar = Progress(None if n_steps is None else duration, label="session", enabled=cfg.progress)
         old_term = None
         try:
@@ -425,9 +425,15 @@ class Session:
                         if ahead > 0:
                             time.sleep(ahead)
                         self._lag.append(max(0.0, -ahead))
-                        if -ahead > 1.0 and not self._lag_warned:
-                            self._lag_warned = True
-                            self._event(t, "behind", f"the take is {-ahead:.1f} s behind the wall clock")
+                        if -ahead > cfg.max_lag:  # far behind: the take goes on from now, not from the past
+                            wall0 -= ahead
+                            self._skips += 1
+                            self._skipped_s += -ahead
+                            self.source.rebase(t)
+                            if self._skips == 1 or self._skips % 20 == 0:
+                                self._event(t, "behind", f"the take was {-ahead:.2f} s behind the wall clock: it goes "
+                                            f"on from now ({self._skips} skips, {self._skipped_s:.1f} s so far)",
+                                            count=self._skips)
                     wall = time.perf_counter() - wall0
                     bar.update(t, note=f"{t / wall:.1f}x real time" if wall > 0 else "")
                 if sched.frame(i):
@@ -498,6 +504,7 @@ class Session:
             extra["live"] = {"lag_ms_p50": round(float(np.percentile(lag, 50)), 2),
                              "lag_ms_p99": round(float(np.percentile(lag, 99)), 2),
                              "lag_ms_max": round(float(lag.max()), 2),
+                             "clock_skips": self._skips, "skipped_s": round(self._skipped_s, 3),
                              "video_frames_dropped": self.frames.dropped}
         self.metrics = compute_metrics(self.records, duration=t_end, wall_s=wall, limits=stream.counts,
                                        settle_tolerance=cfg.settle_tolerance, extra=extra)
