@@ -26,6 +26,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "listen": ("stargazer.cues.cli_listen", "hear the instructor offline (microphone or WAV), send utterances to a live session"),
     "calibrate": ("stargazer.sensing.cli_calibrate", "calibrate cameras: intrinsics, the robot camera's mount (hand-eye), the sensing camera's pose"),
     "node": ("stargazer.session.nodes.cli", "run one stage as a Zenoh node (multi-machine)"),
+    "security": ("stargazer.session.nodes.security_cli", "certificates for secured nodes (stargazer node --secure DIR)"),
     "bench": ("stargazer.bench", "benchmarks: ours beside the baseline, in one run"),
 }
 

@@ -41,6 +41,11 @@ def _common(p: argparse.ArgumentParser) -> None:
     g.add_argument("--connect", action="append", type=_endpoint, default=[], metavar="ENDPOINT",
                    help="connect to a peer, e.g. tcp/192.168.1.20:7447 (repeatable; retried until it is up)")
     g.add_argument("--scouting", action="store_true", help="also find peers by multicast scouting (trusted LAN only)")
+    g.add_argument("--secure", metavar="DIR",
+                   help="Zenoh TLS with mutual authentication and the take's access rules, with this node's "
+                        "certificate from DIR (make it with: stargazer security init DIR); endpoints are tls/HOST:PORT")
+    g.add_argument("--insecure", action="store_true",
+                   help="allow plain Zenoh on a non-loopback endpoint (anyone who reaches it can move the robot)")
     p.add_argument("--out", metavar="DIR", help="write this node's own log / summary here")
     p.add_argument("--duration", type=_positive, help="stop after this many seconds")
     p.add_argument("--quiet", action="store_true", help="less output on stderr")
@@ -94,15 +99,47 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     _common(m)
 
 
-def open_bus(args):
+def check_security(args):
+    """``(credentials or None, warnings)``: ``--secure DIR`` checked; plain only on loopback unless ``--insecure``."""
+    from ...errors import UserError
+    from . import security
+
+    if args.secure and args.insecure:
+        raise UserError("--secure and --insecure: give one of them")
+    cred = security.load(args.secure, args.role) if args.secure else None
+    warnings = security.check_endpoints(list(args.listen) + list(args.connect), secure=cred is not None,
+                                        insecure=bool(args.insecure), scouting=bool(args.scouting))
+    return cred, warnings
+
+
+def open_bus(args, checked=None):
+    """The node's Zenoh session (``checked`` = :func:`check_security`'s result, else it is checked here)."""
+    import time
+
     from ...errors import UserError
     from .transport import ZenohBus
 
+    cred, warnings = checked or check_security(args)
+    if cred is not None:
+        import zenoh
+
+        # Zenoh's own warnings (a peer refused for showing no or a wrong certificate) go to the node's output
+        zenoh.init_log_from_env_or("warn,zenoh_link_tls::utils=error")
+    for w in warnings:
+        print(f"{args.role}: {w}", file=sys.stderr, flush=True)
+    if warnings and args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        with open(out / "security.log", "a") as f:
+            for w in warnings:
+                f.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} {args.role}: {w}\n")
     try:
-        return ZenohBus(prefix=args.prefix, listen=args.listen or None, connect=args.connect or None,
-                        scouting=bool(args.scouting))
+        bus = ZenohBus(prefix=args.prefix, listen=args.listen or None, connect=args.connect or None,
+                       scouting=bool(args.scouting), secure=cred)
     except Exception as err:  # zenoh raises its own error type for a bad endpoint / busy port
         raise UserError(f"cannot open the Zenoh session: {err}") from None
+    bus.warnings = warnings
+    return bus
 
 
 def run(args) -> int:
@@ -110,6 +147,7 @@ def run(args) -> int:
     from ..build import resolve_tree
 
     role = args.role
+    checked = check_security(args)  # an exposed endpoint or bad certificate fails before anything starts
     if role == "director":
         tree = resolve_tree(args.tree)  # a bad tree fails before any network is opened
     if role == "robot":
@@ -127,7 +165,7 @@ def run(args) -> int:
             source = UdpSource(duration=args.duration, host=args.udp_host)
         else:
             source = ScenarioSource(args.scenario, seed=args.seed)
-    bus = open_bus(args)
+    bus = open_bus(args, checked)
     try:
         if role == "sensors":
             node = nodes.SensorsNode(bus, source, pace=0.0 if args.fast else float(args.speed),

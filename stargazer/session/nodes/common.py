@@ -32,8 +32,9 @@ class Heartbeat:
 
     def beat(self) -> None:
         try:
+            insecure = {"insecure": True} if getattr(self.bus, "warnings", None) else {}
             self.bus.publish("heartbeat", {"node": self.node, "run": self.run_id, "t": _now(), "pid": os.getpid(),
-                                           **self.extra()})
+                                           **insecure, **self.extra()})
         except Exception:  # a closing session
             pass
 

@@ -252,4 +252,7 @@ class RobotNode:
                            "sensors_to_command_p50": pct(self.latency_e2e, 50),
                            "sensors_to_command_p95": pct(self.latency_e2e, 95)},
             "bus": dict(self.bus.stats),
+            # who this node is on the bus, the identities of the links it accepted, and any --insecure warning
+            "security": {"identity": getattr(self.bus, "identity", None), "peers": dict(getattr(self.bus, "peers", {})),
+                         "warnings": list(getattr(self.bus, "warnings", []))},
         }

@@ -97,7 +97,9 @@ class ZenohBus:
     """A Zenoh peer.  ``listen``/``connect`` are Zenoh endpoints such as ``tcp/127.0.0.1:7447``.
 
     Multicast scouting is off by default so nodes only find the peers they are told about
-    (set ``scouting=True`` on a trusted LAN).  Delivery is reliable and, for the topics that
+    (set ``scouting=True`` on a trusted LAN), and a peer listens only on ``listen``.
+    ``secure`` (:class:`~stargazer.session.nodes.security.Credentials`) runs it over TLS with
+    mutual authentication and the take's access rules (``security.acl``).  Delivery is reliable and, for the topics that
     carry decisions, blocking under congestion, so no shot decision is lost.
     """
 
@@ -107,15 +109,21 @@ class ZenohBus:
         listen: list[str] | None = None,
         connect: list[str] | None = None,
         scouting: bool = False,
+        secure=None,
     ) -> None:
         import zenoh
+
+        from .security import default_listen, zenoh_settings
 
         self._zenoh = zenoh
         cfg = zenoh.Config()
         cfg.insert_json5("mode", '"peer"')
         cfg.insert_json5("scouting/multicast/enabled", "true" if scouting else "false")
-        if listen:
-            cfg.insert_json5("listen/endpoints", json.dumps(listen))
+        # peers find each other through the one they connect to (gossip) and then connect directly,
+        # so each listens somewhere: on loopback when its peers are on loopback
+        cfg.insert_json5("listen/endpoints", json.dumps(listen or default_listen(connect or [], secure is not None)))
+        for path, value in zenoh_settings(secure, prefix).items():
+            cfg.insert_json5(path, json.dumps(value))
         if connect:
             cfg.insert_json5("connect/endpoints", json.dumps(connect))
             # keep retrying a peer that is not up yet or went away
@@ -126,6 +134,17 @@ class ZenohBus:
         self._subs: list[object] = []
         self._lock = threading.Lock()
         self.stats: Counter = Counter()
+        #: links opened so far, by the peer's identity (its certificate's common name; "plain" without TLS)
+        self.peers: Counter = Counter()
+        self.identity = None if secure is None else secure.role
+        #: the --insecure warnings this node started with (also in its heartbeat: ``insecure``)
+        self.warnings: list[str] = []
+        self._links = self.session.info.declare_link_events_listener(self._on_link, history=True)
+
+    def _on_link(self, event) -> None:
+        if event.kind == self._zenoh.SampleKind.PUT:
+            with self._lock:
+                self.peers[event.link.auth_identifier or "plain"] += 1
 
     def key(self, topic: str) -> str:
         return f"{self.prefix}/{topic}"
@@ -156,6 +175,7 @@ class ZenohBus:
         self._subs.append(self.session.declare_subscriber(self.key(topic), on_sample))
 
     def close(self) -> None:
+        self._links.undeclare()
         for s in self._subs:
             s.undeclare()
         self._subs.clear()
