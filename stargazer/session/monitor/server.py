@@ -27,6 +27,15 @@ first), ``POST /control`` a JSON control (``Content-Type: application/json``; 40
 message if malformed, 403 for requests from other web sites, whose pages must not steer the
 robot; only 127.0.0.1/localhost Host headers are served, against DNS rebinding).
 
+Served on anything but loopback (``host="0.0.0.0"``) the monitor asks who you are: every request
+but ``/static`` needs its ``token`` (made at start when not given; ``login_url`` carries it), as
+``Authorization: Bearer TOKEN``, ``?token=TOKEN`` (which also sets a cookie for the page's own
+requests) or that cookie; without it the page, ``/state``, ``/events``, ``/frame.jpg`` and
+``/control`` answer 401, a wrong one 403.  ``tls=(cert, key)`` serves it over HTTPS::
+
+    mon = MonitorServer(port=8080, host="0.0.0.0", tls=("monitor.pem", "monitor.key")).start()
+    print(mon.login_url)                      # https://0.0.0.0:8080/?token=...
+
 Node statuses are keyed by node path: a node's ``status_of`` or ``path`` field when the tree
 structure carries one (the director's does), else the names from the root joined with ``/``.
 Each tick's ``statuses`` lists the nodes ticked that tick; the others show as not ticked. A
@@ -37,8 +46,10 @@ every 2 s for monitors that join late); a different tree clears the statuses unt
 from __future__ import annotations
 
 import asyncio
+import ipaddress
 import json
 import math
+import secrets
 import socket
 import threading
 import time
@@ -60,6 +71,20 @@ CUE_FLAGS = ("raise_hand", "point_left", "point_right", "two_hand_point", "sweep
              "speech_tight", "speech_high", "speech_normal", "facing_camera", "subject_lost")
 
 MAX_INJECT_S = 60.0
+
+#: the cookie the page's own requests carry the token in
+TOKEN_COOKIE = "stargazer_token"
+
+
+def is_loopback_host(host: str) -> bool:
+    """True for an address that only this machine can reach (127.0.0.0/8, ::1, localhost)."""
+    host = host.strip("[]")
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
 
 
 @dataclass(frozen=True)
@@ -123,14 +148,25 @@ def _jsonable(v: Any) -> Any:
 
 
 class MonitorServer:
-    """Serve the camera monitor on ``http://host:port/`` (``port=0`` picks a free port)."""
+    """Serve the camera monitor on ``http://host:port/`` (``port=0`` picks a free port).
+
+    ``token``: the secret every request must show (see the module doc); ``None`` makes one when
+    ``host`` is not loopback, and needs none on loopback.  ``tls``: ``(certificate, key)`` PEM
+    files to serve HTTPS.
+    """
 
     #: the page shows the session's rendered picture
     wants_frames = True
 
-    def __init__(self, port: int | None = 0, host: str = "127.0.0.1", cue_history: int = 200):
+    def __init__(self, port: int | None = 0, host: str = "127.0.0.1", cue_history: int = 200,
+                 token: str | None = None, tls: tuple[str, str] | None = None):
         self.host = host
         self.port = int(port or 0)
+        if token is not None and len(token) < 16:
+            raise ValueError("monitor token: use at least 16 characters")
+        self.token = token if token is not None or is_loopback_host(host) else secrets.token_urlsafe(24)
+        self.tls = tls
+        self.refused = {"unauthorized": 0, "forbidden": 0}
         self._lock = threading.Lock()
         self._controls: deque[Control] = deque()
         self._subscribers: set[asyncio.Queue] = set()
@@ -155,8 +191,18 @@ class MonitorServer:
 
     # ------------------------------------------------------------------ lifecycle
     @property
+    def scheme(self) -> str:
+        return "https" if self.tls else "http"
+
+    @property
     def url(self) -> str:
-        return f"http://{self.host}:{self.port}/"
+        """The page's address (without the token: this one may be shown to others)."""
+        return f"{self.scheme}://{self.host}:{self.port}/"
+
+    @property
+    def login_url(self) -> str:
+        """The address to open in a browser: with ``?token=`` when one is needed."""
+        return self.url + (f"?token={self.token}" if self.token else "")
 
     def start(self) -> "MonitorServer":
         import uvicorn
@@ -171,8 +217,9 @@ class MonitorServer:
             sock.close()
             raise OSError(f"camera monitor: cannot listen on {self.host}:{self.port}: {err.strerror}") from None
         self.port = sock.getsockname()[1]
+        ssl = {"ssl_certfile": str(self.tls[0]), "ssl_keyfile": str(self.tls[1])} if self.tls else {}
         config = uvicorn.Config(self._app(), log_level="warning", access_log=False, lifespan="off",
-                                timeout_graceful_shutdown=1)
+                                timeout_graceful_shutdown=1, **ssl)
         self._server = uvicorn.Server(config)
         ready = threading.Event()
 
@@ -321,8 +368,28 @@ class MonitorServer:
         except RuntimeError:  # loop closed during shutdown
             pass
 
-    def _origins(self) -> set[str]:
-        return {f"http://{h}:{self.port}" for h in (self.host, "127.0.0.1", "localhost", "[::1]")}
+    def _origins(self, host_header: str | None = None) -> set[str]:
+        hosts = {f"{h}:{self.port}" for h in (self.host, "127.0.0.1", "localhost", "[::1]")}
+        if host_header:  # the page as this request addressed it: same origin
+            hosts.add(host_header)
+        return {f"{self.scheme}://{h}" for h in hosts}
+
+    def _authorized(self, request) -> int | None:
+        """None when the request shows the token (or none is needed), else the HTTP status to refuse it with."""
+        import hmac
+
+        if self.token is None:
+            return None
+        auth = request.headers.get("authorization", "")
+        shown = (auth[7:].strip() if auth.lower().startswith("bearer ") else None) \
+            or request.query_params.get("token") or request.cookies.get(TOKEN_COOKIE)
+        if not shown:
+            self.refused["unauthorized"] += 1
+            return 401
+        if not hmac.compare_digest(shown.encode(), self.token.encode()):
+            self.refused["forbidden"] += 1
+            return 403
+        return None
 
     def _queue_control(self, c: Control) -> None:
         with self._lock:
@@ -359,7 +426,7 @@ class MonitorServer:
             # only this page may send controls: JSON bodies need a CORS preflight we never grant,
             # and a browser's Origin header must be this server (no cross-site requests)
             origin = request.headers.get("origin")
-            if origin is not None and origin.rstrip("/") not in self._origins():
+            if origin is not None and origin.rstrip("/") not in self._origins(request.headers.get("host")):
                 return JSONResponse({"ok": False, "error": f"cross-origin control from {origin} refused"}, status_code=403)
             if request.headers.get("content-type", "").split(";")[0].strip() != "application/json":
                 return JSONResponse({"ok": False, "error": "send controls as application/json"}, status_code=415)
@@ -407,5 +474,39 @@ class MonitorServer:
         from starlette.middleware import Middleware
         from starlette.middleware.trustedhost import TrustedHostMiddleware
 
-        hosts = sorted({self.host, "127.0.0.1", "localhost", "::1"})
-        return Starlette(routes=routes, middleware=[Middleware(TrustedHostMiddleware, allowed_hosts=hosts)])
+        # with a token, a rebound DNS name gains nothing (its pages do not have the token or its cookie),
+        # and the machine's own names must work; without one, only loopback names are served
+        hosts = ["*"] if self.token else sorted({self.host, "127.0.0.1", "localhost", "::1"})
+        server = self
+
+        class TokenMiddleware:
+            """Every request but ``/static`` shows the token; ``?token=`` also sets the page's cookie."""
+
+            def __init__(self, app):
+                self.app = app
+
+            async def __call__(self, scope, receive, send):
+                if scope["type"] != "http" or server.token is None or scope["path"].startswith("/static/"):
+                    return await self.app(scope, receive, send)
+                request = Request(scope)
+                status = server._authorized(request)
+                if status is not None:
+                    msg = ("this monitor needs its token: open the address it printed at start (…/?token=…)"
+                           if status == 401 else "wrong token")
+                    resp = JSONResponse({"ok": False, "error": msg}, status_code=status,
+                                        headers={"WWW-Authenticate": "Bearer"} if status == 401 else None)
+                    return await resp(scope, receive, send)
+                if request.query_params.get("token"):
+                    async def send_cookie(message):
+                        if message["type"] == "http.response.start":
+                            cookie = (f"{TOKEN_COOKIE}={server.token}; Path=/; HttpOnly; SameSite=Strict"
+                                      + ("; Secure" if server.tls else ""))
+                            message = dict(message, headers=list(message.get("headers", [])) +
+                                           [(b"set-cookie", cookie.encode())])
+                        await send(message)
+
+                    return await self.app(scope, receive, send_cookie)
+                return await self.app(scope, receive, send)
+
+        return Starlette(routes=routes, middleware=[Middleware(TrustedHostMiddleware, allowed_hosts=hosts),
+                                                    Middleware(TokenMiddleware)])

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -96,6 +97,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     m.add_argument("--preview-fps", type=_positive, default=5.0, metavar="FPS",
                    help="preview frames per second at most (default 5)")
     m.add_argument("--size", type=_size, default=(640, 360), help="preview size WxH (default 640x360)")
+    m.add_argument("--token", default=os.environ.get("STARGAZER_MONITOR_TOKEN"), metavar="SECRET",
+                   help="the secret the page's requests must show (default: $STARGAZER_MONITOR_TOKEN; made and "
+                        "printed at start when --host is not loopback)")
+    m.add_argument("--https", action="store_true",
+                   help="serve HTTPS: with --tls-cert/--tls-key, else --secure DIR's monitor certificate, else a "
+                        "self-signed one made at start")
+    m.add_argument("--tls-cert", metavar="PEM", help="HTTPS certificate (with --tls-key)")
+    m.add_argument("--tls-key", metavar="PEM", help="HTTPS private key")
     _common(m)
 
 
@@ -142,12 +151,39 @@ def open_bus(args, checked=None):
     return bus
 
 
+def _monitor_tls(args) -> tuple[str, str] | None:
+    """The monitor's HTTPS (certificate, key), or None for plain HTTP."""
+    import tempfile
+
+    from ...errors import UserError
+    from . import security
+
+    if args.token is not None and len(args.token) < 16:
+        raise UserError("--token: use at least 16 characters (or leave it out to have one made)")
+    if bool(args.tls_cert) != bool(args.tls_key):
+        raise UserError("--tls-cert and --tls-key go together")
+    if args.tls_cert:
+        return args.tls_cert, args.tls_key
+    if not args.https:
+        return None
+    if args.secure:
+        cred = security.load(args.secure, "monitor")
+        return str(cred.cert), str(cred.key)
+    d = tempfile.mkdtemp(prefix="stargazer-monitor-tls-")
+    cert, key = security.self_signed(d, hosts=(args.host,) if args.host not in ("0.0.0.0", "::") else ())
+    if not args.quiet:
+        print(f"monitor: HTTPS with a self-signed certificate ({cert}): the browser asks you to accept it",
+              file=sys.stderr)
+    return str(cert), str(key)
+
+
 def run(args) -> int:
     from .. import nodes
     from ..build import resolve_tree
 
     role = args.role
     checked = check_security(args)  # an exposed endpoint or bad certificate fails before anything starts
+    tls = _monitor_tls(args) if role == "monitor" else None
     if role == "director":
         tree = resolve_tree(args.tree)  # a bad tree fails before any network is opened
     if role == "robot":
@@ -204,7 +240,8 @@ def run(args) -> int:
             return 0 if summary["limit_violations"] == 0 else 1
         if role == "monitor":
             node = nodes.MonitorNode(bus, port=args.port, host=args.host, quiet=args.quiet, preview=args.preview,
-                                     camera=args.camera, preview_fps=args.preview_fps, size=args.size)
+                                     camera=args.camera, preview_fps=args.preview_fps, size=args.size,
+                                     token=args.token, tls=tls)
             node.run(duration=args.duration)
             return 0
     finally:

@@ -19,17 +19,20 @@ class MonitorNode:
     ``robot/state`` (or, with no robot node, the plans' joints) and the sensed ``instructor``,
     zoomed by each ``plan``'s ``zoom``; with ``camera=SRC`` a real camera's picture;
     ``preview=False`` for none.  It renders only when something changed, at most
-    ``preview_fps`` times a second.
+    ``preview_fps`` times a second.  ``token`` / ``tls``: see
+    :class:`~stargazer.session.monitor.server.MonitorServer` (a token is made when ``host`` is not
+    loopback; it is printed at start, never sent on the bus).
     """
 
     KINDS = ("tick", "shot", "cues", "tree", "event")
 
     def __init__(self, bus, port: int = 0, host: str = "127.0.0.1", quiet: bool = False, preview: bool = True,
-                 camera: str | None = None, preview_fps: float = 5.0, size: tuple[int, int] = (640, 360)):
+                 camera: str | None = None, preview_fps: float = 5.0, size: tuple[int, int] = (640, 360),
+                 token: str | None = None, tls: tuple[str, str] | None = None):
         from ..monitor.server import MonitorServer
 
         self.bus = bus
-        self.server = MonitorServer(port=port, host=host)
+        self.server = MonitorServer(port=port, host=host, token=token, tls=tls)
         self.quiet = quiet
         self.stats = collections.Counter()
         self.preview = None
@@ -102,7 +105,7 @@ class MonitorNode:
         self.server.start()
         self._started = True
         if not self.quiet:
-            print(f"camera monitor: {self.server.url}", file=sys.stderr, flush=True)
+            print(f"camera monitor: {self.server.login_url}", file=sys.stderr, flush=True)
         self.heartbeat.start()
         preview_stop = threading.Event()
         drawer = None

@@ -78,6 +78,35 @@ def _san(hosts) -> list:
     return out
 
 
+def _certificate(cn: str, key, issuer: tuple | None, *, days: int, ca: bool = False, hosts: tuple[str, ...] = ()):
+    """An X.509 certificate for ``key`` named ``cn``, signed by ``issuer`` = (name, key) or self-signed."""
+    from cryptography import x509
+    from cryptography.hazmat.primitives import hashes
+    from cryptography.x509.oid import ExtendedKeyUsageOID
+
+    now = datetime.datetime.now(datetime.timezone.utc) - datetime.timedelta(minutes=5)
+    name = _name(cn)
+    issuer_name, issuer_key = issuer or (name, key)
+    b = (x509.CertificateBuilder().subject_name(name).issuer_name(issuer_name).public_key(key.public_key())
+         .serial_number(x509.random_serial_number()).not_valid_before(now)
+         .not_valid_after(now + datetime.timedelta(days=days))
+         .add_extension(x509.BasicConstraints(ca=ca, path_length=0 if ca else None), critical=True))
+    if ca:
+        b = (b.add_extension(x509.KeyUsage(digital_signature=False, content_commitment=False, key_encipherment=False,
+                                           data_encipherment=False, key_agreement=False, key_cert_sign=True,
+                                           crl_sign=True, encipher_only=False, decipher_only=False), critical=True)
+             .add_extension(x509.SubjectKeyIdentifier.from_public_key(key.public_key()), critical=False))
+    else:
+        b = (b.add_extension(x509.SubjectAlternativeName(_san((cn, "localhost", "127.0.0.1", "::1", *hosts))),
+                             critical=False)
+             .add_extension(x509.ExtendedKeyUsage([ExtendedKeyUsageOID.SERVER_AUTH, ExtendedKeyUsageOID.CLIENT_AUTH]),
+                            critical=False))
+        if issuer is not None:
+            b = b.add_extension(x509.AuthorityKeyIdentifier.from_issuer_public_key(issuer_key.public_key()),
+                                critical=False)
+    return b.sign(issuer_key, hashes.SHA256())
+
+
 def init(directory: str | Path, *, hosts: tuple[str, ...] = (), days: int = 3650, force: bool = False,
          roles: tuple[str, ...] = ROLES) -> list[Path]:
     """Write a CA (``ca.pem``, ``ca.key``) and ``ROLE.pem`` / ``ROLE.key`` per role; the paths written.
@@ -86,46 +115,39 @@ def init(directory: str | Path, *, hosts: tuple[str, ...] = (), days: int = 3650
     machines) go into every node certificate's subjectAltName beside ``localhost``/``127.0.0.1``.
     An existing ``ca.pem`` is an error unless ``force`` (new certificates invalidate the old).
     """
-    from cryptography import x509
-    from cryptography.hazmat.primitives import hashes
     from cryptography.hazmat.primitives.asymmetric import ec
     from cryptography.hazmat.primitives.serialization import Encoding
-    from cryptography.x509.oid import ExtendedKeyUsageOID
 
     d = Path(directory)
     if (d / "ca.pem").exists() and not force:
         raise UserError(f"{d / 'ca.pem'}: a CA is already there (use --force to replace it and every certificate)")
     d.mkdir(parents=True, exist_ok=True)
-    now = datetime.datetime.now(datetime.timezone.utc) - datetime.timedelta(minutes=5)
-    until = now + datetime.timedelta(days=days)
     ca_key = ec.generate_private_key(ec.SECP256R1())
-    ca_name = _name("Stargazer CA")
-    ca = (x509.CertificateBuilder().subject_name(ca_name).issuer_name(ca_name).public_key(ca_key.public_key())
-          .serial_number(x509.random_serial_number()).not_valid_before(now).not_valid_after(until)
-          .add_extension(x509.BasicConstraints(ca=True, path_length=0), critical=True)
-          .add_extension(x509.KeyUsage(digital_signature=False, content_commitment=False, key_encipherment=False,
-                                       data_encipherment=False, key_agreement=False, key_cert_sign=True,
-                                       crl_sign=True, encipher_only=False, decipher_only=False), critical=True)
-          .add_extension(x509.SubjectKeyIdentifier.from_public_key(ca_key.public_key()), critical=False)
-          .sign(ca_key, hashes.SHA256()))
-    written = [d / "ca.pem", d / "ca.key"]
+    ca = _certificate("Stargazer CA", ca_key, None, days=days, ca=True)
     (d / "ca.pem").write_bytes(ca.public_bytes(Encoding.PEM))
     _write_key(d / "ca.key", ca_key)
+    written = [d / "ca.pem", d / "ca.key"]
     for role in roles:
         key = ec.generate_private_key(ec.SECP256R1())
-        cert = (x509.CertificateBuilder().subject_name(_name(role)).issuer_name(ca_name).public_key(key.public_key())
-                .serial_number(x509.random_serial_number()).not_valid_before(now).not_valid_after(until)
-                .add_extension(x509.BasicConstraints(ca=False, path_length=None), critical=True)
-                .add_extension(x509.SubjectAlternativeName(_san((role, "localhost", "127.0.0.1", "::1", *hosts))),
-                               critical=False)
-                .add_extension(x509.ExtendedKeyUsage([ExtendedKeyUsageOID.SERVER_AUTH, ExtendedKeyUsageOID.CLIENT_AUTH]),
-                               critical=False)
-                .add_extension(x509.AuthorityKeyIdentifier.from_issuer_public_key(ca_key.public_key()), critical=False)
-                .sign(ca_key, hashes.SHA256()))
+        cert = _certificate(role, key, (ca.subject, ca_key), days=days, hosts=hosts)
         (d / f"{role}.pem").write_bytes(cert.public_bytes(Encoding.PEM))
         _write_key(d / f"{role}.key", key)
         written += [d / f"{role}.pem", d / f"{role}.key"]
     return written
+
+
+def self_signed(directory: str | Path, name: str = "stargazer-monitor", hosts: tuple[str, ...] = (),
+                days: int = 30) -> tuple[Path, Path]:
+    """A self-signed certificate and key (``name.pem``, ``name.key`` in ``directory``), e.g. for the web monitor."""
+    from cryptography.hazmat.primitives.asymmetric import ec
+    from cryptography.hazmat.primitives.serialization import Encoding
+
+    d = Path(directory)
+    key = ec.generate_private_key(ec.SECP256R1())
+    cert = _certificate(name, key, None, days=days, hosts=hosts)
+    (d / f"{name}.pem").write_bytes(cert.public_bytes(Encoding.PEM))
+    _write_key(d / f"{name}.key", key)
+    return d / f"{name}.pem", d / f"{name}.key"
 
 
 @dataclass(frozen=True)
