@@ -50,11 +50,20 @@ print("DECISIONS " + json.dumps([[m["t"], m["kind"], m["shot"]] for m in r.recor
 
 @pytest.mark.slow
 @pytest.mark.timeout(150)
-def test_four_nodes_on_loopback_decide_like_the_in_process_run(tmp_path):
+@pytest.mark.parametrize("secure", [False, True], ids=["plain", "secured"])
+def test_four_nodes_on_loopback_decide_like_the_in_process_run(tmp_path, secure):
+    """Secured: every node over Zenoh TLS with its own certificate and the access rules (no preview: lean)."""
     import httpx
 
     port, prefix = free_port(), f"t/e2e{os.getpid()}"
     z = ["--prefix", prefix]
+    proto, probe_cred = "tcp", None
+    if secure:
+        from stargazer.session.nodes import security
+
+        security.init(tmp_path / "certs")
+        z += ["--secure", str(tmp_path / "certs")]
+        proto, probe_cred = "tls", security.load(tmp_path / "certs", "monitor")  # the probe reads what a monitor may
     log = open(tmp_path / "nodes.log", "w")
     procs = []
     probe = None
@@ -63,13 +72,13 @@ def test_four_nodes_on_loopback_decide_like_the_in_process_run(tmp_path):
         ref = subprocess.Popen([sys.executable, "-c", IN_PROCESS, str(tmp_path / "ip")], stdout=subprocess.PIPE,
                                stderr=subprocess.DEVNULL, text=True)
         procs.append(ref)
-        robot = node("robot", "--listen", f"tcp/127.0.0.1:{port}", "--out", str(tmp_path / "robot"), *z, log=log)
+        robot = node("robot", "--listen", f"{proto}/127.0.0.1:{port}", "--out", str(tmp_path / "robot"), *z, log=log)
         procs.append(robot)
-        conn = ["--connect", f"tcp/127.0.0.1:{port}", *z]
-        mon = node("monitor", *conn, log=log)
+        conn = ["--connect", f"{proto}/127.0.0.1:{port}", *z]
+        mon = node("monitor", *conn, *(["--no-preview"] if secure else []), log=log)
         director = node("director", *conn, "--out", str(tmp_path / "director"), log=log)
         procs += [mon, director]
-        probe = ZenohBus(prefix=prefix, connect=[f"tcp/127.0.0.1:{port}"])
+        probe = ZenohBus(prefix=prefix, connect=[f"{proto}/127.0.0.1:{port}"], secure=probe_cred)
         shots, states, beats = [], [], {}
         probe.subscribe("shot", lambda t, m: shots.append(m))
         probe.subscribe("robot/state", lambda t, m: states.append(m))
@@ -84,8 +93,9 @@ def test_four_nodes_on_loopback_decide_like_the_in_process_run(tmp_path):
         st = httpx.get(url + "state", timeout=5).json()
         assert st["tree"] is not None and st["statuses"] and st["shot"]["kind"] == shots[-1]["kind"]
         # and its camera preview is drawn there, from the robot's state on the bus
-        assert wait_for(lambda: httpx.get(url + "frame.jpg", timeout=5).status_code == 200, 30), "no preview"
-        assert httpx.get(url + "frame.jpg", timeout=5).content[:2] == b"\xff\xd8"
+        if not secure:
+            assert wait_for(lambda: httpx.get(url + "frame.jpg", timeout=5).status_code == 200, 30), "no preview"
+            assert httpx.get(url + "frame.jpg", timeout=5).content[:2] == b"\xff\xd8"
         out, _ = ref.communicate(timeout=120)
         expected = json.loads(out.split("DECISIONS ", 1)[1])
     finally:
@@ -106,6 +116,9 @@ def test_four_nodes_on_loopback_decide_like_the_in_process_run(tmp_path):
     summary = json.loads((tmp_path / "robot" / "robot_metrics.json").read_text())
     assert summary["limit_violations"] == 0 and summary["gate_blocked"] == 0
     assert summary["plans"] >= 0.8 * DURATION * 10
+    if secure:  # every link the robot accepted showed one of the take's certificates
+        peers = summary["security"]["peers"]
+        assert {"director", "sensors", "monitor"} <= set(peers) <= set(security.ROLES), peers
     q = np.array([s["q"] for s in states])
     assert len(q) > 100 and np.max(np.ptp(q, axis=0)) > 0.05, "the arm did not move"
 

@@ -5,6 +5,9 @@ a joint plan, ~0.3 KB):
 
 * **udp**: the prototype's transport, one JSON datagram per message on loopback (baseline);
 * **zenoh**: two Zenoh peers over TCP on loopback (what ``stargazer node`` uses);
+* **zenoh-tls**: the same over TLS with mutual authentication and the take's access rules
+  (``stargazer node --secure``: the producer's and the consumer's own certificates), then the
+  secured/plain ratios;
 * **local**: the in-process bus (the embedded default).
 
 Latency is measured at a paced rate (the rate the session really uses); throughput by
@@ -78,8 +81,13 @@ class _UdpPair:
         self.tx.close()
 
 
-def _make(kind: str, port: int):
-    """(publish(msg), subscribe(cb), close()) for a transport."""
+#: payload -> (producer role, consumer role) under the access rules
+ROLES = {"instructor": ("sensors", "director"), "plan": ("director", "robot")}
+
+
+def _make(kind: str, port: int, topic: str = "x", certs: str | None = None):
+    """(publish(msg), subscribe(cb), close()) for a transport (``zenoh-tls``: certificates in ``certs``)."""
+    from stargazer.session.nodes import security
     from stargazer.session.nodes.transport import LocalBus, ZenohBus
 
     if kind == "udp":
@@ -88,18 +96,24 @@ def _make(kind: str, port: int):
     if kind == "local":
         bus = LocalBus()
         return (lambda m: bus.publish("x", m)), (lambda cb: bus.subscribe("x", cb)), bus.close
-    a = ZenohBus(prefix="bench", listen=[f"tcp/127.0.0.1:{port}"])
-    b = ZenohBus(prefix="bench", connect=[f"tcp/127.0.0.1:{port}"])
+    secured = kind == "zenoh-tls"
+    producer, consumer = ROLES[topic] if secured else (None, None)
+    proto = "tls" if secured else "tcp"
+    a = ZenohBus(prefix="bench", listen=[f"{proto}/127.0.0.1:{port}"],
+                 secure=security.load(certs, producer) if secured else None)
+    b = ZenohBus(prefix="bench", connect=[f"{proto}/127.0.0.1:{port}"],
+                 secure=security.load(certs, consumer) if secured else None)
 
     def close():
         b.close()
         a.close()
 
-    return (lambda m: a.publish("x", m)), (lambda cb: b.subscribe("x", cb)), close
+    return (lambda m: a.publish(topic, m)), (lambda cb: b.subscribe(topic, cb)), close
 
 
-def _measure(kind: str, payload: dict, n: int, seconds: float, port: int) -> dict:
-    publish, subscribe, close = _make(kind, port)
+def _measure(kind: str, payload: dict, n: int, seconds: float, port: int, topic: str = "x",
+             certs: str | None = None) -> dict:
+    publish, subscribe, close = _make(kind, port, topic, certs)
     arrivals: dict[int, float] = {}
     counter = {"n": 0}
 
@@ -108,7 +122,7 @@ def _measure(kind: str, payload: dict, n: int, seconds: float, port: int) -> dic
         counter["n"] += 1
 
     subscribe(on_msg)
-    time.sleep(0.5 if kind == "zenoh" else 0.05)  # let peers connect
+    time.sleep(0.5 if kind.startswith("zenoh") else 0.05)  # let peers connect
     sent: dict[int, float] = {}
     for i in range(n):
         msg = dict(payload, seq=i)
@@ -141,13 +155,19 @@ def _measure(kind: str, payload: dict, n: int, seconds: float, port: int) -> dic
 
 
 def run(args: argparse.Namespace) -> int:
+    import tempfile
+
+    from stargazer.session.nodes import security
+
     payloads = _payloads()
     results: dict[str, dict] = {}
     port = args.port
+    certs = tempfile.mkdtemp(prefix="stargazer-bench-certs-")
+    security.init(certs)
     for name, payload in payloads.items():
-        for kind in ("udp", "zenoh", "local"):
-            print(f"  measuring {kind:5s} {name} ...", flush=True)
-            results[f"{kind}/{name}"] = _measure(kind, payload, args.messages, args.seconds, port)
+        for kind in ("udp", "zenoh", "zenoh-tls", "local"):
+            print(f"  measuring {kind:9s} {name} ...", flush=True)
+            results[f"{kind}/{name}"] = _measure(kind, payload, args.messages, args.seconds, port, name, certs)
             port += 1
     print()
     print(f"{'transport/payload':22s} {'bytes':>6s} {'p50 us':>9s} {'p99 us':>9s} {'delivered':>9s} {'max rx Hz':>10s} {'loss@max':>8s}")
@@ -156,6 +176,12 @@ def run(args: argparse.Namespace) -> int:
             f"{key:22s} {r['bytes']:6d} {r['latency_us_p50']:9.1f} {r['latency_us_p99']:9.1f} "
             f"{r['delivered_paced']:9.3f} {r['rate_received_hz']:10.0f} {r['loss_fast']:8.3f}"
         )
+    print("\nsecured (TLS + mTLS + access rules) against plain Zenoh TCP, same run:")
+    for name in payloads:
+        sec, plain = results[f"zenoh-tls/{name}"], results[f"zenoh/{name}"]
+        print(f"  {name:10s} p50 x{sec['latency_us_p50'] / plain['latency_us_p50']:.2f}, "
+              f"p99 x{sec['latency_us_p99'] / plain['latency_us_p99']:.2f}, "
+              f"max rate x{sec['rate_received_hz'] / max(plain['rate_received_hz'], 1e-9):.2f}")
     print("\nsession needs: instructor 30 Hz, plan 10 Hz, robot/state 100 Hz")
     if args.json:
         with open(args.json, "w") as f:

@@ -235,16 +235,12 @@ SECURE_PROTOCOLS = ("tls", "quic")
 
 def is_loopback(endpoint: str) -> bool:
     """True when a Zenoh endpoint (``tcp/127.0.0.1:7447``, ``tls/localhost:7447``) stays on this machine."""
+    from ..monitor.server import is_loopback_host
+
     proto, _, rest = endpoint.partition("/")
     if proto.startswith("unixsock"):
         return True
-    host = rest.split("#", 1)[0].rsplit(":", 1)[0].strip("[]")
-    if host == "localhost":
-        return True
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        return False
+    return is_loopback_host(rest.split("#", 1)[0].rsplit(":", 1)[0])
 
 
 def default_listen(connect: list[str], secure: bool) -> list[str]:
