@@ -169,3 +169,40 @@ def test_certificates_and_the_access_rules(tmp_path):
     assert who("instructor", "put", "ingress") == who("clock", "put", "ingress") == ["sensors"]
     assert who("plan", "declare_subscriber", "ingress") == ["monitor", "robot"]
     assert {s["id"]: s["cert_common_names"] for s in acl["subjects"]} == {r: [r] for r in security.ROLES}
+
+
+def test_zenoh_enforces_who_may_put_control_instructor_and_clock(tmp_path):
+    """In-process peers with the take's certificates: a put from the wrong identity never arrives.
+
+    Each sender then puts a heartbeat on the same link (allowed to all): once it has arrived,
+    every earlier put of that sender has been delivered or dropped, so no sleep decides the test.
+    """
+    security.init(tmp_path)
+    port, prefix = free_port(), f"t/acl{os.getpid()}"
+    ep = f"tls/127.0.0.1:{port}"
+    buses = {}
+    try:
+        buses["director"] = ZenohBus(prefix=prefix, listen=[ep], secure=security.load(tmp_path, "director"))
+        for role in ("sensors", "monitor", "robot"):
+            buses[role] = ZenohBus(prefix=prefix, connect=[ep], secure=security.load(tmp_path, role))
+        got, beats = [], []
+        for topic in ("control", "instructor", "clock"):
+            buses["director"].subscribe(topic, lambda t, m: got.append((t, m["by"])))
+        buses["director"].subscribe("heartbeat", lambda t, m: beats.append((m["node"], m["phase"])))
+        # the heartbeat subscription was declared last: once a peer's heartbeat arrives, that peer
+        # knows every subscription above
+        def warm():
+            for role in ("sensors", "monitor", "robot"):
+                buses[role].publish("heartbeat", {"node": role, "phase": 0})
+            return {"sensors", "monitor", "robot"} <= {n for n, _ in beats}
+
+        assert wait_for(warm, 30, poll=0.1), beats
+        for role in ("sensors", "monitor", "robot"):
+            for topic in ("control", "instructor", "clock"):
+                buses[role].publish(topic, {"by": role})
+            buses[role].publish("heartbeat", {"node": role, "phase": 1})
+        assert wait_for(lambda: {"sensors", "monitor", "robot"} <= {n for n, p in beats if p == 1}, 20), beats
+    finally:
+        for b in buses.values():
+            b.close()
+    assert sorted(got) == [("clock", "sensors"), ("control", "monitor"), ("instructor", "sensors")]
