@@ -4,7 +4,7 @@ Four nodes share one key-expression prefix (``--prefix``, default ``stargazer/de
 topics and payloads are listed in :data:`~stargazer.session.nodes.transport.TOPICS` and in
 ``stargazer/session/nodes/NODES.md``::
 
-    bus = ZenohBus(prefix="stargazer/lab1", listen=["tcp/0.0.0.0:7447"])
+    bus = ZenohBus(prefix="stargazer/lab1", listen=["tcp/127.0.0.1:7447"])
     SensorsNode(bus, ScenarioSource("smoke")).run()           # -> instructor, clock
     DirectorNode(bus, tree="trees/stargazer.yaml").run()      # instructor -> cues, tick, shot, plan
     RobotNode(bus, backend=PyBulletBackend()).run()           # plan -> 1 kHz smoother -> robot/state
@@ -26,6 +26,13 @@ the wall clock toward the latest ``plan``.  If no plan arrives for ``plan_timeou
 rest along a jerk-limited path (:meth:`JointSmoother.stop`), and resumes when plans return.
 A plan's age is counted in the robot's own samples since it arrived, so a stall of the robot
 loop itself (a loaded machine, a slow first call) is not mistaken for a silent director.
+
+Off loopback the nodes run secured (:mod:`~stargazer.session.nodes.security`): Zenoh TLS with
+mutual authentication, one certificate per role, and access rules by which only the director's
+identity may put ``plan``::
+
+    cred = security.load("certs", "robot")                 # made by: stargazer security init certs
+    bus = ZenohBus(prefix="stargazer/lab1", listen=["tls/0.0.0.0:7447"], secure=cred)
 """
 
 from .director import BusMonitor, BusSource, DirectorNode, PublishingPlanner, ShadowBackend

@@ -2,13 +2,15 @@
 
 ::
 
+    stargazer security init certs              # once: a CA and one certificate per role
     # robot machine (listens; the others connect to it)
-    stargazer node robot --backend pybullet --listen tcp/0.0.0.0:7447
+    stargazer node robot --backend pybullet --secure certs --listen tls/0.0.0.0:7447
     # workstation
-    stargazer node director --tree trees/stargazer.yaml --connect tcp/robot-pc:7447 --out director-out
-    stargazer node sensors --scenario lego --connect tcp/robot-pc:7447
-    stargazer node monitor --port 8080 --connect tcp/robot-pc:7447
+    stargazer node director --tree trees/stargazer.yaml --secure certs --connect tls/robot-pc:7447 --out director-out
+    stargazer node sensors --scenario lego --secure certs --connect tls/robot-pc:7447
+    stargazer node monitor --port 8080 --secure certs --connect tls/robot-pc:7447
 
+A plain ``tcp/`` endpoint off loopback is refused unless ``--insecure`` (then it warns).
 Key expressions, payloads and a two-machine example: ``stargazer/session/nodes/NODES.md``.
 Every node ends cleanly on Ctrl-C or SIGTERM; the robot brakes to rest first.
 """
@@ -38,9 +40,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("Zenoh")
     g.add_argument("--prefix", default="stargazer/default", help="key-expression prefix shared by the nodes of one take")
     g.add_argument("--listen", action="append", type=_endpoint, default=[], metavar="ENDPOINT",
-                   help="listen on a Zenoh endpoint, e.g. tcp/0.0.0.0:7447 (repeatable)")
+                   help="listen on a Zenoh endpoint, e.g. tls/0.0.0.0:7447 with --secure (repeatable)")
     g.add_argument("--connect", action="append", type=_endpoint, default=[], metavar="ENDPOINT",
-                   help="connect to a peer, e.g. tcp/192.168.1.20:7447 (repeatable; retried until it is up)")
+                   help="connect to a peer, e.g. tls/192.168.1.20:7447 (repeatable; retried until it is up)")
     g.add_argument("--scouting", action="store_true", help="also find peers by multicast scouting (trusted LAN only)")
     g.add_argument("--secure", metavar="DIR",
                    help="Zenoh TLS with mutual authentication and the take's access rules, with this node's "

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import datetime
 import ipaddress
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -277,7 +276,3 @@ def check_endpoints(endpoints: list[str], *, secure: bool, insecure: bool, scout
                         f"or --insecure on a network you trust")
     return [f"WARNING: --insecure: {', '.join(exposed)} is plain Zenoh: any machine that reaches it can publish "
             f"plans and controls and read the take"]
-
-
-def to_json5(value) -> str:
-    return json.dumps(value)

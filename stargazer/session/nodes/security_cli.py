@@ -37,7 +37,7 @@ def run(args) -> int:
             return 2
         written = security.init(args.dir, hosts=tuple(args.host), days=args.days, force=args.force)
         print(f"security: wrote {len(written)} files to {args.dir} (a CA and {len(security.ROLES)} node certificates)")
-        print(f"  every node machine needs ca.pem and its own ROLE.pem + ROLE.key; keep ca.key off the node machines")
+        print("  every node machine needs ca.pem and its own ROLE.pem + ROLE.key; keep ca.key off the node machines")
         print(f"  then: stargazer node ROLE --secure {args.dir} --listen/--connect tls/HOST:PORT")
         return 0
     for role in security.ROLES:
