@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import ROOT, require_system
+from conftest import ROOT, require_system, wait_for
 from stargazer.session.monitor.server import MonitorServer
 
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -267,3 +267,25 @@ def test_camera_only_view_for_the_instructor(live):
     assert not page.is_visible("#tree") and not page.is_visible("#btn-step") and not page.is_visible("header")
     box = page.locator("#camera").bounding_box()
     assert box["width"] >= 1270 and box["height"] >= 890  # fills the 1280x900 window
+
+
+def test_a_monitor_with_a_token_works_from_its_printed_link_only(browser):
+    """The link the monitor prints logs the page in (a cookie); the same page without it gets 401."""
+    mon = MonitorServer(port=0, token="chromium-token-0123456789").start()
+    sess = MiniSession(mon)
+    page = browser.new_page()
+    try:
+        sess.start()
+        assert page.goto(mon.url).status == 401
+        assert page.goto(mon.login_url).status == 200
+        page.wait_for_function("document.getElementById('conn').textContent === 'live'")  # SSE with the cookie
+        page.wait_for_function("document.getElementById('frame').naturalWidth === 160")  # frame.jpg too
+        wait_status(page, ACTION, "RUNNING")
+        page.click("#btn-pause")  # and its controls
+        assert wait_for(lambda: sess.paused, 5.0), "the page's pause did not reach the session"
+        assert mon.refused["unauthorized"] >= 1 and mon.refused["forbidden"] == 0  # (the browser also asks for /favicon.ico)
+    finally:
+        sess.stop_flag.set()
+        sess.join(2)
+        page.close()
+        mon.stop()
