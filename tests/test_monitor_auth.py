@@ -33,6 +33,10 @@ def test_a_monitor_off_loopback_makes_a_token_and_one_on_loopback_needs_none():
     assert MonitorServer(host="192.168.1.20").token != MonitorServer(host="192.168.1.20").token
     assert MonitorServer(host="127.0.0.1").token is None and MonitorServer(host="localhost").token is None
     assert MonitorServer(host="0.0.0.0", token=TOKEN).token == TOKEN
+    import socket
+
+    mon = MonitorServer(host="0.0.0.0", port=8080, token=TOKEN)
+    assert mon.login_url == f"http://{socket.gethostname()}:8080/?token={TOKEN}" and TOKEN not in mon.url
     with pytest.raises(ValueError, match="16 characters"):
         MonitorServer(token="short")
 

@@ -201,8 +201,10 @@ class MonitorServer:
 
     @property
     def login_url(self) -> str:
-        """The address to open in a browser: with ``?token=`` when one is needed."""
-        return self.url + (f"?token={self.token}" if self.token else "")
+        """The address to open in a browser: with ``?token=`` when one is needed (this machine's
+        name in place of a wildcard address such as ``0.0.0.0``)."""
+        host = socket.gethostname() if self.host in ("0.0.0.0", "::", "") else self.host
+        return f"{self.scheme}://{host}:{self.port}/" + (f"?token={self.token}" if self.token else "")
 
     def start(self) -> "MonitorServer":
         import uvicorn

@@ -106,6 +106,9 @@ class MonitorNode:
         self._started = True
         if not self.quiet:
             print(f"camera monitor: {self.server.login_url}", file=sys.stderr, flush=True)
+            if self.server.token and not self.server.tls:
+                print("camera monitor: WARNING: the token travels in plain HTTP; use --https on a shared network",
+                      file=sys.stderr, flush=True)
         self.heartbeat.start()
         preview_stop = threading.Event()
         drawer = None
