@@ -30,6 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--messages", type=int, default=2000, help="messages per latency run (default 2000)")
     parser.add_argument("--seconds", type=float, default=2.0, help="duration of each throughput run")
     parser.add_argument("--port", type=int, default=17461, help="first loopback port to use")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="plain and secured Zenoh runs, alternated; each figure is their median (default 3)")
 
 
 def _payloads() -> dict[str, dict]:
@@ -164,11 +166,19 @@ def run(args: argparse.Namespace) -> int:
     port = args.port
     certs = tempfile.mkdtemp(prefix="stargazer-bench-certs-")
     security.init(certs)
+    repeat = max(1, int(args.repeat))
     for name, payload in payloads.items():
-        for kind in ("udp", "zenoh", "zenoh-tls", "local"):
-            print(f"  measuring {kind:9s} {name} ...", flush=True)
-            results[f"{kind}/{name}"] = _measure(kind, payload, args.messages, args.seconds, port, name, certs)
+        runs: dict[str, list[dict]] = {}
+        # plain and secured alternate, so a noisy moment of a shared machine hits both alike
+        order = ["udp"] + ["zenoh", "zenoh-tls"] * repeat + ["local"]
+        for i, kind in enumerate(order):
+            n = sum(k == kind for k in order[:i]) + 1
+            print(f"  measuring {kind:9s} {name} ({n}/{order.count(kind)}) ...", flush=True)
+            runs.setdefault(kind, []).append(_measure(kind, payload, args.messages, args.seconds, port, name, certs))
             port += 1
+        for kind, rs in runs.items():
+            results[f"{kind}/{name}"] = {k: float(np.median([r[k] for r in rs])) if k != "bytes" else rs[0][k]
+                                         for k in rs[0]}
     print()
     print(f"{'transport/payload':22s} {'bytes':>6s} {'p50 us':>9s} {'p99 us':>9s} {'delivered':>9s} {'max rx Hz':>10s} {'loss@max':>8s}")
     for key, r in results.items():
@@ -176,7 +186,7 @@ def run(args: argparse.Namespace) -> int:
             f"{key:22s} {r['bytes']:6d} {r['latency_us_p50']:9.1f} {r['latency_us_p99']:9.1f} "
             f"{r['delivered_paced']:9.3f} {r['rate_received_hz']:10.0f} {r['loss_fast']:8.3f}"
         )
-    print("\nsecured (TLS + mTLS + access rules) against plain Zenoh TCP, same run:")
+    print(f"\nsecured (TLS + mTLS + access rules) against plain Zenoh TCP, same run (medians of {repeat}):")
     for name in payloads:
         sec, plain = results[f"zenoh-tls/{name}"], results[f"zenoh/{name}"]
         print(f"  {name:10s} p50 x{sec['latency_us_p50'] / plain['latency_us_p50']:.2f}, "
