@@ -206,3 +206,11 @@ def test_zenoh_enforces_who_may_put_control_instructor_and_clock(tmp_path):
         for b in buses.values():
             b.close()
     assert sorted(got) == [("clock", "sensors"), ("control", "monitor"), ("instructor", "sensors")]
+
+
+def test_the_transport_bench_measures_the_secured_bus(tmp_path):
+    from stargazer.session.bench.transport import _measure, _payloads
+
+    security.init(tmp_path)
+    r = _measure("zenoh-tls", _payloads()["plan"], 50, 0.2, free_port(), "plan", str(tmp_path))
+    assert r["delivered_paced"] == 1.0 and r["latency_us_p50"] > 0 and r["rate_received_hz"] > 0
