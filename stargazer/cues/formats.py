@@ -159,6 +159,7 @@ STATE_SCHEMA: dict = {
         "pointing": {"type": "object", "propertyNames": {"enum": ["left", "right"]},
                      "additionalProperties": {"type": "number", "minimum": 0, "maximum": 1}},
         "image_size": {"type": "array", "items": {"type": "integer"}, "minItems": 2, "maxItems": 2},
+        "latency": {"type": "number", "minimum": 0, "description": "seconds from capture to the state being ready"},
         "utterances": {"type": "array", "items": {"$ref": "#/$defs/utterance"}},
         "text": {"type": "string", "maxLength": MAX_TEXT},
         "start": {"type": "number"}, "end": {"type": "number"},
