@@ -33,7 +33,7 @@ from .detect import FACE_CHIN, FACE_EYE_L, FACE_EYE_R, FACE_FOREHEAD, JOINT_MATR
 
 #: measured webcam error (metres, per joint) of :class:`WebcamLifter` on synthetic skeletons
 #: (``tests/test_sensing_lift.py``): the bound the test holds; see SENSING.md for the model
-WEBCAM_ERROR = {"p50": 0.10, "p95": 0.20}
+WEBCAM_ERROR = {"p50": 0.07, "p95": 0.18, "low_hands_p50": 0.03}
 LOW_HAND_JOINTS = ("wrist_left", "wrist_right", "hand_tip_left", "hand_tip_right")
 
 
@@ -106,44 +106,53 @@ class WebcamLifter:
     camera: CameraModel
     workcell: Workcell = WORKCELL
     #: how far (m, 1 sigma) the spine base may be from ``instructor_home`` along x
-    standing_sigma: float = 0.15
-    #: residual (m, 1 sigma) of one reprojection row (MediaPipe's world-landmark error)
-    landmark_sigma: float = 0.03
+    standing_sigma: float = 0.10
+    #: relative error (1 sigma) of MediaPipe's metric scale (it assumes an average body)
+    size_sigma: float = 0.08
     #: a wrist/hand tip placed below table_z + this is put on the table plane
     low_hand: float = 0.08
     hand_thickness: float = 0.03
+    #: ... when the table point is this close (m) to where the world landmarks put the hand
+    snap_radius: float = 0.3
 
-    def translation(self, uv: np.ndarray, world: np.ndarray) -> np.ndarray:
-        """Camera-frame position of the world landmarks' origin (the hip centre):
-        weighted least squares on ``x_i (W_iz + t_z) = W_ix + t_x`` (and y) plus the prior."""
+    def placement(self, uv: np.ndarray, world: np.ndarray) -> tuple[np.ndarray, float]:
+        """Camera-frame position ``t`` of the world landmarks' origin (the hip centre) and the
+        body's scale ``lam``: camera-frame points are ``lam * (world + t)``.
+
+        ``t`` solves ``x_i (W_iz + t_z) = W_ix + t_x`` (and y) in least squares.  A single
+        image cannot tell a big body far away from a small one near (``lam * t`` reprojects the
+        same), so ``lam`` fuses MediaPipe's average-body scale (1 +- ``size_sigma``) with the
+        set-up prior (the spine base stands at ``instructor_home`` x +- ``standing_sigma``)."""
         xy = self.camera.normalized(uv)
         n = len(xy)
-        A = np.zeros((2 * n + 1, 3))
-        b = np.zeros(2 * n + 1)
-        A[0:2 * n:2, 0] = 1
-        A[0:2 * n:2, 2] = -xy[:, 0]
-        b[0:2 * n:2] = xy[:, 0] * world[:, 2] - world[:, 0]
-        A[1:2 * n:2, 1] = 1
-        A[1:2 * n:2, 2] = -xy[:, 1]
-        b[1:2 * n:2] = xy[:, 1] * world[:, 2] - world[:, 1]
-        A[:2 * n] /= self.landmark_sigma
-        b[:2 * n] /= self.landmark_sigma
-        # prior: base-frame x of the hip centre = R[0] . t + c_x ~ instructor_home x
-        R, c = self.camera.R, self.camera.position
-        A[-1] = R[0] / self.standing_sigma
-        b[-1] = (self.workcell.instructor_home[0] - c[0]) / self.standing_sigma
+        A = np.zeros((2 * n, 3))
+        b = np.zeros(2 * n)
+        A[0::2, 0] = 1
+        A[0::2, 2] = -xy[:, 0]
+        b[0::2] = xy[:, 0] * world[:, 2] - world[:, 0]
+        A[1::2, 1] = 1
+        A[1::2, 2] = -xy[:, 1]
+        b[1::2] = xy[:, 1] * world[:, 2] - world[:, 1]
         t, *_ = np.linalg.lstsq(A, b, rcond=None)
-        if t[2] <= 0.1:  # behind the camera: fall back to the prior's distance along the ray to the hips
+        if t[2] <= 0.1:  # degenerate (behind the camera): the set-up alone places the hips
             t = self.camera.to_camera(self.workcell.instructor_home[None])[0]
-        return t
+            return t, 1.0
+        # the prior on the hip centre's base-frame x: R[0] . (lam t) + c_x = home_x
+        along = float(self.camera.R[0] @ t)
+        lam = 1.0
+        if abs(along) > 0.2:
+            lam_prior = (self.workcell.instructor_home[0] - self.camera.position[0]) / along
+            w1, w2 = 1.0 / self.size_sigma ** 2, (along / self.standing_sigma) ** 2
+            lam = (w1 * 1.0 + w2 * lam_prior) / (w1 + w2)
+        return t, float(np.clip(lam, 0.5, 2.0))
 
     def lift_world(self, uv: np.ndarray, vis: np.ndarray, world: np.ndarray) -> dict[str, np.ndarray]:
         """33 pose landmarks (pixels, visibility, world metres) -> base-frame joints."""
         seen = vis >= 0.5
         if seen.sum() < 4:
             seen = np.argsort(vis)[-4:]
-        t = self.translation(uv[seen], world[seen])
-        cam_pts = JOINT_MATRIX @ (world + t)
+        t, lam = self.placement(uv[seen], world[seen])
+        cam_pts = lam * (JOINT_MATRIX @ (world + t))
         base = self.camera.to_base(cam_pts)
         jvis = {j: float(min(vis[JOINT_MATRIX[i] > 0])) for i, j in enumerate(JOINTS)}
         out = {j: base[i] for i, j in enumerate(JOINTS) if jvis[j] >= 0.5}
@@ -156,7 +165,7 @@ class WebcamLifter:
                 if abs(ray[2]) > 1e-6:
                     s = (table - self.camera.position[2]) / ray[2]
                     p = self.camera.position + s * ray
-                    if s > 0 and near <= p[0] <= far:
+                    if s > 0 and near <= p[0] <= far and np.linalg.norm(p - out[j]) < self.snap_radius:
                         out[j] = p
         return out
 

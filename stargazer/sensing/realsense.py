@@ -10,7 +10,7 @@ to colour with ``rs.align``::
     cam = frames.camera_model(T_base_camera)                  # the colour stream's intrinsics
 
     sim = SoftwareRealSense(K, (640, 480))                    # tests: no camera needed
-    sim.push(rgb, depth_mm, t=0.0); sim.push(rgb, depth_mm, t=1 / 30)
+    sim.push(rgb, depth_mm, t=0.0); sim.push(rgb, depth_mm, t=1 / 30)   # the first comes unpaired
     rgb, depth_m, t = sim.frames.read()
 """
 
@@ -151,6 +151,11 @@ class SoftwareRealSense:
             self._keep.append(arr)
             sensor.on_video_frame(f)
         self._n += 1
+
+    @property
+    def pushed(self) -> int:
+        """Frames pushed so far (the syncer pairs frames by timestamp: keep them increasing)."""
+        return self._n
 
     def _stop(self) -> None:
         for s in (self._ds, self._cs):
