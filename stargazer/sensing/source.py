@@ -41,20 +41,18 @@ MAX_WIDTH = 640
 
 
 def _open_capture(src: str):
-    import cv2
+    """A :class:`~stargazer.robot.camera_capture.CameraCapture` (frames at native size, stamped
+    with ``time.monotonic()``) and the kind of source: device, stream or file."""
+    from ..robot.camera_capture import CameraCapture
 
     s = str(src)
-    if s.isdigit():
-        cap, kind = cv2.VideoCapture(int(s)), "device"
-    elif "://" in s:
-        cap, kind = cv2.VideoCapture(s), "stream"
-    else:
-        if not Path(s).exists():
-            raise UserError(f"camera source '{s}': no such device index, URL or video file")
-        cap, kind = cv2.VideoCapture(s), "file"
-    if not cap.isOpened():
-        raise UserError(f"camera source '{s}': cannot be opened as a {kind}")
-    return cap, kind
+    kind = "device" if s.strip().isdigit() else "stream" if "://" in s else "file"
+    if kind == "file" and not Path(s).exists():
+        raise UserError(f"camera source '{s}': no such device index, URL or video file")
+    try:
+        return CameraCapture(s, size=None, clock=time.monotonic), kind
+    except OSError:
+        raise UserError(f"camera source '{s}': cannot be opened as a {kind}") from None
 
 
 class CameraInstructorSource:
@@ -64,7 +62,7 @@ class CameraInstructorSource:
 
     def __init__(self, src: str | int | None, camera_model: CameraModel | None = None, depth: Any = None,
                  duration: float | None = None, pace: bool = True, perception=None, max_states: int = 256,
-                 log=None):
+                 log=None, timeout: float = 2.0):
         from .realsense import RealSenseFrames
 
         self.camera = camera_model or CameraModel.default()
@@ -76,16 +74,18 @@ class CameraInstructorSource:
             self.name = f"camera:{src}"
             import cv2
 
-            self.fps = float(self._cap.get(cv2.CAP_PROP_FPS) or 0.0) or 30.0
-            n = int(self._cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
+            self.fps = self._cap.fps or 30.0
+            n = int(self._cap.cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
             self.duration = duration if duration is not None else (n / self.fps if self.kind == "file" and n > 0 else None)
         else:
-            self._rs = RealSenseFrames.open(serial=src) if depth == "realsense" else depth
+            serial = str(src) if src is not None and not str(src).strip().isdigit() else None  # "0": the first camera
+            self._rs = RealSenseFrames.open(serial=serial) if depth == "realsense" else depth
             if not hasattr(self._rs, "read"):
                 raise UserError(f"unknown depth mode {depth!r} (use 'realsense')")
             self.name = f"camera:{src or 'realsense'}+depth"
             self.fps, self.duration = 30.0, duration
         self.pace = pace and self.kind == "file"
+        self.timeout = float(timeout)
         self._perception = perception
         self._lifter = None
         self._slot: tuple | None = None
@@ -112,22 +112,21 @@ class CameraInstructorSource:
             self._log(f"{self.name}: {msg}")
 
     def _capture_loop(self) -> None:
-        import cv2
-
         t_start = None
+        self._ready.wait()  # MediaPipe loads first (a second or two): no frame is read to be dropped
         try:
             while not self._stop.is_set():
                 if self._rs is not None:
                     try:
-                        rgb, depth, _ = self._rs.read(2000)
+                        rgb, depth, _ = self._rs.read(int(self.timeout * 1000))
                     except RuntimeError as err:
                         self._fail(f"stopped delivering frames ({err}); the arm holds")
                         break
                     t_cap = time.monotonic()
                 else:
-                    ok, bgr = self._cap.read()
+                    frame = self._cap.read()
                     t_cap = time.monotonic()
-                    if not ok or bgr is None:
+                    if frame is None:
                         what = "the video ended" if self.kind == "file" else "the camera stopped delivering frames"
                         self._fail(f"{what} after {self._stats['frames']} frames; no more instructor states")
                         break
@@ -137,7 +136,7 @@ class CameraInstructorSource:
                         if due > t_cap:
                             self._stop.wait(due - t_cap)
                             t_cap = time.monotonic()
-                    rgb, depth = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), None
+                    rgb, depth = frame.image, None
                 self._stats["frames"] += 1
                 with self._cv:
                     if self._slot is not None:
@@ -266,7 +265,7 @@ class CameraInstructorSource:
         for th in self._threads:
             th.join(timeout=5.0)
         if self._cap is not None:
-            self._cap.release()
+            self._cap.close()
         if self._rs is not None:
             self._rs.close()
         if self._perception is not None and not self._threads[1].is_alive():
