@@ -21,6 +21,7 @@ TARGETS: dict[str, tuple[str, str]] = {
     "input": ("stargazer.cues.bench_input", "live input: Kinect parse, hostile YAML, arrival stamps, UDP flood"),
     "faults": ("stargazer.session.bench.faults", "fault injection: violations, recoveries, continuity"),
     "calibration": ("stargazer.sensing.bench_calibration", "calibration errors: intrinsics on real photos, hand-eye and extrinsics in PyBullet"),
+    "perception": ("stargazer.sensing.bench_perception", "camera perception ms/frame (pose + hands + face, 640x480) vs. the naive sequential pipeline"),
 }
 
 
