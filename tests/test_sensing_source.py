@@ -157,7 +157,8 @@ def test_realsense_depth_source_places_joints_on_the_depth_plane(tmp_path):
         frames.append(cv2.cvtColor(cv2.resize(f, cam.size), cv2.COLOR_BGR2RGB))
     plane = np.full((480, 640), 1600, np.uint16)           # everything 1.6 m along the optical axis
     lines = []
-    src = CameraInstructorSource(None, cam, depth=dev.frames, log=lines.append, timeout=0.5)
+    # the device counts as failed after 3 s without a frame: longer than processing one takes
+    src = CameraInstructorSource(None, cam, depth=dev.frames, log=lines.append, timeout=3.0)
     try:
         assert src.wait_ready(60)
         t0 = time.monotonic()

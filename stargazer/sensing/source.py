@@ -23,6 +23,7 @@ seconds from capture to the state being ready (queueing + MediaPipe + lifting).
 
 from __future__ import annotations
 
+import atexit
 import sys
 import threading
 import time
@@ -104,6 +105,7 @@ class CameraInstructorSource:
                          threading.Thread(target=self._infer_loop, name="sg-camera-infer", daemon=True)]
         for th in self._threads:
             th.start()
+        atexit.register(self.close)  # MediaPipe's C++ threads must not outlive the interpreter
 
     # ------------------------------------------------------------------ threads
     def _fail(self, msg: str) -> None:
@@ -259,6 +261,7 @@ class CameraInstructorSource:
         return d
 
     def close(self) -> None:
+        atexit.unregister(self.close)
         self._stop.set()
         with self._cv:
             self._cv.notify_all()
