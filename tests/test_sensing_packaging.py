@@ -40,7 +40,7 @@ def test_cv2_is_one_distribution_shared_with_mediapipe():
 
 def test_video_recorder_and_camera_capture_work_with_this_cv2(tmp_path):
     from stargazer.robot.camera_capture import CameraCapture
-    from stargazer.session.video import VideoRecorder, video_info
+    from stargazer.session.outputs.video import VideoRecorder, video_info
 
     path = tmp_path / "clip.mp4"
     rng = np.random.default_rng(0)

@@ -7,7 +7,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import require_file, wait_for
+from conftest import require_data, wait_for
 from stargazer.errors import UserError
 from stargazer.sensing import CameraModel
 from stargazer.sensing.source import CameraInstructorSource
@@ -19,7 +19,7 @@ def _clip(tmp_path, name, n, size=None):
     """The first ``n`` frames of an opencv-doc video, at its frame rate, as an MJPG AVI."""
     import cv2
 
-    cap = cv2.VideoCapture(str(require_file(DATA + name, "opencv-doc")))
+    cap = cv2.VideoCapture(str(require_data(DATA + name, "opencv-doc")))
     fps = cap.get(cv2.CAP_PROP_FPS)
     out = tmp_path / f"{name}.{n}.avi"
     writer = None
@@ -150,7 +150,7 @@ def test_realsense_depth_source_places_joints_on_the_depth_plane(tmp_path):
 
     cam = CameraModel.default()
     dev = SoftwareRealSense(cam.K, cam.size)
-    cap = cv2.VideoCapture(str(require_file(DATA + "Megamind.avi", "opencv-doc")))
+    cap = cv2.VideoCapture(str(require_data(DATA + "Megamind.avi", "opencv-doc")))
     frames = []
     for _ in range(12):
         ok, f = cap.read()

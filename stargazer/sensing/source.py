@@ -3,7 +3,7 @@
 Same interface as the sources of :mod:`stargazer.session.sources` (``poll``, ``truth``,
 ``expected``, ``close``, ``duration``, ``live``, ``name``, ``stats``)::
 
-    cam = CameraModel.load("calibration.yaml", key="sensing_camera")
+    cam = CameraModel.load("calibration.yaml", key="camera")
     src = CameraInstructorSource("0", cam)                      # webcam 0
     src = CameraInstructorSource("talk.mp4", cam)               # a file plays at its own frame rate
     src = CameraInstructorSource(None, cam, depth="realsense")  # RGB-D: colour + aligned depth
@@ -57,9 +57,13 @@ def _open_capture(src: str):
 
 
 class CameraInstructorSource:
-    """A camera (or RGB-D camera, or video file) seen through MediaPipe."""
+    """A camera (or RGB-D camera, or video file) seen through MediaPipe.
+
+    Fulfils :class:`stargazer.session.stages.InstructorSource` (not imported, to keep the
+    sensing stage free of the session package)."""
 
     live = True
+    provides_cues = False
 
     def __init__(self, src: str | int | None, camera_model: CameraModel | None = None, depth: Any = None,
                  duration: float | None = None, pace: bool = True, perception=None, max_states: int = 256,
@@ -243,6 +247,14 @@ class CameraInstructorSource:
 
     def expected(self, t: float) -> str | None:
         return None
+
+    def cues_at(self, t: float):
+        return None
+
+    def sensor_model(self) -> dict:
+        """What the log and metrics record about this sensor."""
+        return {"kind": "camera", "name": self.name, "depth": "realsense" if self._rs is not None else None,
+                "fps": self.fps, "camera_model": self.camera.to_dict()}
 
     @property
     def ended(self) -> bool:
