@@ -60,3 +60,17 @@ def test_malformed_yaml_gives_located_errors(tmp_path):
         CameraModel.load(f)
     lines = str(err.value).splitlines()
     assert lines[0].startswith(f"{f}:2:7: 'size'") and lines[1].startswith(f"{f}:3:16: 'T_base_camera' must be a rigid")
+
+
+def test_reads_the_file_stargazer_calibrate_writes(tmp_path):
+    from stargazer.sensing.calibration import load_camera_model, save_calibration
+
+    cam = CameraModel.looking_at([0.1, 0.2, 0.5], [1.75, 0.0, 0.4], (1280, 720), 65)
+    cam = CameraModel(cam.K, [0.1, -0.2, 0.001, 0.0, 0.05], cam.size, cam.T_base_camera)
+    f = tmp_path / "calib.yaml"
+    save_calibration(f, cam.K, cam.dist, cam.size, cam.T_base_camera)
+    loaded = load_camera_model(f)
+    assert isinstance(loaded, CameraModel) and loaded == cam
+    assert CameraModel.load(f, key="camera") == cam
+    with pytest.raises(UserError, match="no 'sensing' camera model"):
+        CameraModel.load(f, key="sensing")

@@ -124,6 +124,10 @@ def test_a_device_that_errors_mid_take_goes_quiet_with_one_line(tmp_path, monkey
     lines = []
     src = CameraInstructorSource(str(path), CameraModel.default(), log=lines.append, pace=False)
     try:
+        assert src.wait_ready(60) and src.stats["frames"] == 0   # a file waits for the take's first poll
+        time.sleep(0.2)
+        assert src.stats["frames"] == 0
+        src.poll(0.0)
         assert wait_for(lambda: src.ended, 60)
         src.poll(1.0)
         assert src.poll(2.0) == [] and src.stats["frames"] == 4

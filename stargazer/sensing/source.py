@@ -10,7 +10,8 @@ Same interface as the sources of :mod:`stargazer.session.sources` (``poll``, ``t
     states = src.poll(t)     # states captured since the last poll, stamped on the session clock
     src.close()
 
-SRC is a device index (``"0"``), a stream URL (``rtsp://...``, ``http://...``) or a video file.
+SRC is a device index (``"0"``), a stream URL (``rtsp://...``, ``http://...``) or a video file;
+a file starts playing at the first ``poll`` (the take's start), at its own frame rate.
 Capture and inference run on their own threads; ``poll`` only drains what they produced.
 When the camera fails mid-take (the file ends, the device stops delivering) one line is
 printed, ``poll`` returns nothing from then on (the cues go stale, the session's watchdog
@@ -105,6 +106,7 @@ class CameraInstructorSource:
         self.latest: tuple | None = None  # (rgb, Detection) of the newest processed frame, for a preview
         self._stats = {"frames": 0, "processed": 0, "dropped": 0, "bodies": 0, "hands": 0, "faces": 0, "errors": 0}
         self._ready = threading.Event()
+        self._polled = threading.Event()
         self._threads = [threading.Thread(target=self._capture_loop, name="sg-camera-capture", daemon=True),
                          threading.Thread(target=self._infer_loop, name="sg-camera-infer", daemon=True)]
         for th in self._threads:
@@ -120,6 +122,8 @@ class CameraInstructorSource:
     def _capture_loop(self) -> None:
         t_start = None
         self._ready.wait()  # MediaPipe loads first (a second or two): no frame is read to be dropped
+        if self.kind == "file":
+            self._polled.wait()  # a file starts playing with the take (its first poll), not at construction
         try:
             while not self._stop.is_set():
                 if self._rs is not None:
@@ -232,6 +236,7 @@ class CameraInstructorSource:
         session clock (never after ``t`` and never going back)."""
         now = time.monotonic()
         self._offset = now - t
+        self._polled.set()
         with self._cv:
             got = list(self._out)
             self._out.clear()
@@ -275,6 +280,7 @@ class CameraInstructorSource:
     def close(self) -> None:
         atexit.unregister(self.close)
         self._stop.set()
+        self._polled.set()
         with self._cv:
             self._cv.notify_all()
         for th in self._threads:
