@@ -9,8 +9,9 @@ three pipelines, interleaved frame by frame so a noisy machine hits them alike:
   head crop (:class:`~stargazer.sensing.detect.Perception`);
 * ``ours, 1 thread``: the same work without the second thread (what the parallelism buys).
 
-Target: ``ours`` p50 <= 33 ms (30 fps).  Also printed: CPU ms per frame (both threads), what
-each found, and the 3D error of the lifters on synthetic skeletons (webcam: beside the same
+Target: ``ours`` p50 <= 33 ms (30 fps).  Also printed: CPU ms per frame (both threads), the
+CPU ms of each stage with the time an idle 2-core machine would take (one thread: their sum;
+two: the longer of pose and hands + face), what each found, and the 3D error of the lifters on synthetic skeletons (webcam: beside the same
 lifter without the set-up prior and the table plane; RGB-D: through a pyrealsense2 software
 device).
 """
@@ -102,6 +103,7 @@ def run(args: argparse.Namespace) -> int:
     wall = {k: [] for k in pipes}
     cpu = {k: [] for k in pipes}
     found = {k: [0, 0, 0] for k in pipes}
+    stage = {k: {"pose": [], "hands": [], "face": []} for k in pipes}
     for i, f in enumerate(frames):
         for name, p in pipes.items():
             t, c = time.perf_counter(), time.process_time()
@@ -112,6 +114,8 @@ def run(args: argparse.Namespace) -> int:
                 found[name][0] += det.found
                 found[name][1] += len(det.hands)
                 found[name][2] += det.face is not None
+                for key in stage[name]:
+                    stage[name][key].append(det.cpu.get(key, 0.0))
         if (i + 1) % 30 == 0:
             print(f"  {i + 1}/{len(frames)} frames", file=sys.stderr, flush=True)
     for p in pipes.values():
@@ -126,6 +130,18 @@ def run(args: argparse.Namespace) -> int:
         rows[name] = r
         print(f"{name:<18} {r['p50_ms']:8.1f} {r['p99_ms']:8.1f} {r['cpu_ms']:8.1f} {1000 / r['p50_ms']:8.1f}  "
               f"{r['bodies']} / {r['hands']} / {r['faces']} of {r['frames']}")
+    # per-stage CPU from the pipelines that run one stage at a time (MediaPipe computes on its
+    # own graph threads, so only there is a stage's process CPU time its own)
+    print("\nCPU ms per frame by stage (mean; process CPU time, hardly moved by other load):")
+    print(f"{'pipeline':<18} {'pose':>7} {'hands':>7} {'face':>7}  on an idle 2-core machine (estimate)")
+    for name, one in (("naive (baseline)", "naive (baseline)"), ("ours", "ours, 1 thread"), ("ours, 1 thread", "ours, 1 thread")):
+        m = {k: float(np.mean(v)) * 1000 for k, v in stage[one].items()}
+        # two threads: pose beside hands + face; one thread: the stages in a row
+        crit = max(m["pose"], m["hands"] + m["face"]) if pipes[name].parallel else sum(m.values())
+        rows[name]["idle_estimate_ms"] = crit
+        rows[name].update({f"cpu_{k}_ms": v for k, v in m.items()})
+        print(f"{name:<18} {m['pose']:7.1f} {m['hands']:7.1f} {m['face']:7.1f}  {crit:6.1f} ms"
+              + ("  (critical path: pose | hands + face)" if pipes[name].parallel else "  (sum)"))
     ours, base = rows["ours"], rows["naive (baseline)"]
     speed = base["p50_ms"] / ours["p50_ms"]
     ok = ours["p50_ms"] <= TARGET_P50_MS

@@ -6,8 +6,9 @@ is downloaded).  It is tuned for 30 fps on two cores:
 
 - each hand runs on its own 224x224 crop around the wrist the pose found, with its own tracker,
   so the side of a hand is known from its crop (not from MediaPipe's mirrored handedness
-  label), a tracked hand costs only the landmark model, and a lost hand is searched for (the
-  palm detector) on every ``search_every``-th frame;
+  label), a tracked hand costs only the landmark model (its crop follows its own landmarks), a
+  lost hand is searched for (the palm detector) around the pose's wrist on every
+  ``search_every``-th frame, and on every ``full_every``-th frame over the whole image;
 - pose (on frame *n*) and hands + face (on frame *n*, cropped around the wrists and head of
   frame *n-1*) run side by side on two threads (``parallel=True``);
 - the face mesh runs on every ``face_every``-th frame only, on a crop around the head.
@@ -84,6 +85,9 @@ class Detection:
     face: np.ndarray | None = None
     #: seconds spent in :meth:`Perception.process`
     elapsed: float = 0.0
+    #: process CPU seconds of each stage ("pose", "hands", "face"; MediaPipe computes on its own
+    #: graph threads, so this is exact only with ``parallel=False``, where stages run one at a time)
+    cpu: dict[str, float] = field(default_factory=dict)
 
     @property
     def found(self) -> bool:
@@ -134,11 +138,20 @@ def _crop(rgb: np.ndarray, box: tuple[int, int, int], out: int) -> np.ndarray:
     return cv2.resize(tile, (out, out), interpolation=cv2.INTER_AREA if e > out else cv2.INTER_LINEAR)
 
 
+def _timed(cpu: dict, key: str, fn, *args):
+    """``fn(*args)``, adding the process CPU time it took to ``cpu[key]``."""
+    c = time.process_time()
+    try:
+        return fn(*args)
+    finally:
+        cpu[key] = cpu.get(key, 0.0) + time.process_time() - c
+
+
 class Perception:
     """Runs the MediaPipe graphs; one instance per video stream (they track across frames)."""
 
     def __init__(self, parallel: bool = True, hands: str = "crops", face_every: int = 3, static: bool = False,
-                 hand_complexity: int = 1, search_every: int = 2):
+                 hand_complexity: int = 1, search_every: int = 2, full_every: int = 6):
         import mediapipe as mp
 
         if hands not in ("crops", "full"):
@@ -146,18 +159,19 @@ class Perception:
         self.parallel, self.hand_mode, self.face_every, self.static = parallel, hands, max(1, int(face_every)), static
         sol = mp.solutions
         self._pose = sol.pose.Pose(static_image_mode=static, model_complexity=1, smooth_landmarks=not static)
-        if hands == "full":
-            self._hands = sol.hands.Hands(static_image_mode=static, max_num_hands=2, model_complexity=hand_complexity)
-            self._hand = {}
-        else:  # one tracker per wrist crop: a tracked hand skips the palm detector
-            self._hands = None
-            self._hand = {s: sol.hands.Hands(static_image_mode=static, max_num_hands=1, model_complexity=hand_complexity)
-                          for s in SIDES}
+        # full frame: the naive pipeline's hands, and the crop pipeline's occasional look around
+        self._hands = sol.hands.Hands(static_image_mode=True, max_num_hands=2, model_complexity=hand_complexity) \
+            if hands == "crops" else \
+            sol.hands.Hands(static_image_mode=static, max_num_hands=2, model_complexity=hand_complexity)
+        # one tracker per hand crop: a tracked hand skips the palm detector
+        self._hand = {s: sol.hands.Hands(static_image_mode=static, max_num_hands=1, model_complexity=hand_complexity)
+                      for s in SIDES} if hands == "crops" else {}
+        self.full_every = max(1, int(full_every))
         self.search_every = 1 if static else max(1, int(search_every))
         self._face = sol.face_mesh.FaceMesh(static_image_mode=static, max_num_faces=1)
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="sg-pose") if parallel else None
         self._prev: Detection | None = None
-        self._tracked: set[str] = set()
+        self._tracked: dict[str, np.ndarray] = {}
         self._n = 0
         self._lock = threading.Lock()
 
@@ -184,25 +198,38 @@ class Perception:
             return self._hands_full(rgb)
         if prev is None or prev.pose_px is None:
             return {}
-        T = HAND_TILE
+        px = prev.pose_px
+        shoulders = float(np.linalg.norm(px[SHOULDER["left"]] - px[SHOULDER["right"]]))
         out: dict[str, np.ndarray] = {}
         for k, s in enumerate(SIDES):
-            if prev.pose_vis[WRIST[s]] < 0.3:
-                continue
-            tracked = s in self._tracked
-            # a hand being tracked costs only its landmark model; looking for a lost one also
-            # runs the palm detector, so lost hands are searched for on alternate frames
-            if not tracked and (self._n + k) % self.search_every:
-                continue
-            box = _hand_box(prev.pose_px, s, (w, h))
-            if box is None:
-                continue
-            r = self._hand[s].process(_crop(rgb, box, T))
+            last = self._tracked.get(s)
+            if last is not None:
+                # a hand being tracked: crop around where it was (the pose's wrist can be far
+                # off when the hand holds something); it costs only the landmark model
+                lo, hi = last.min(axis=0), last.max(axis=0)
+                e = int(np.clip(max(2.2 * float((hi - lo).max()), 1.2 * shoulders), 48, max(w, h) / 2))
+                c = (lo + hi) / 2
+                box = (int(c[0] - e / 2), int(c[1] - e / 2), e)
+            else:
+                # a lost hand: the palm detector runs too, so search on every search_every-th frame
+                if prev.pose_vis[WRIST[s]] < 0.3 or (self._n + k) % self.search_every:
+                    continue
+                box = _hand_box(px, s, (w, h))
+                if box is None:
+                    continue
+            r = self._hand[s].process(_crop(rgb, box, HAND_TILE))
             if r.multi_hand_landmarks:
                 x0, y0, e = box
                 pts = np.array([(p.x, p.y) for p in r.multi_hand_landmarks[0].landmark]) * e
                 out[s] = pts + (x0, y0)
-        self._tracked = set(out)
+        lost = [s for s in SIDES if s not in out]
+        if lost and self._hands is not None and self._n % self.full_every == 0:
+            # now and then a full-frame look, for a hand far from where the pose puts its wrist
+            for s, hand in self._hands_full(rgb).items():
+                near = any(np.linalg.norm(hand[0] - o[0]) < 0.5 * shoulders for o in out.values())
+                if s in lost and not near:  # not the hand a crop already found
+                    out[s] = hand
+        self._tracked = dict(out)
         return out
 
     def _hands_full(self, rgb: np.ndarray) -> dict[str, np.ndarray]:
@@ -241,21 +268,22 @@ class Perception:
         with self._lock:
             prev, self._n = self._prev, self._n + 1
             want_face = (self._n - 1) % self.face_every == 0
+            cpu: dict[str, float] = {}
             if self._pool is not None:
-                fut = self._pool.submit(self._run_pose, rgb)
-                hands = self._run_hands(rgb, prev)
-                face = self._run_face(rgb, prev) if want_face else None
+                fut = self._pool.submit(_timed, cpu, "pose", self._run_pose, rgb)
+                hands = _timed(cpu, "hands", self._run_hands, rgb, prev)
+                face = _timed(cpu, "face", self._run_face, rgb, prev) if want_face else None
                 px, vis, world = fut.result()
             else:
-                px, vis, world = self._run_pose(rgb)
+                px, vis, world = _timed(cpu, "pose", self._run_pose, rgb)
                 cur = Detection((w, h), px, vis, world)
-                hands = self._run_hands(rgb, cur if self.hand_mode == "crops" else None)
-                face = self._run_face(rgb, cur) if want_face else None
+                hands = _timed(cpu, "hands", self._run_hands, rgb, cur if self.hand_mode == "crops" else None)
+                face = _timed(cpu, "face", self._run_face, rgb, cur) if want_face else None
             if self.hand_mode == "crops" and px is None:
                 hands = {}
             if face is None and not want_face and prev is not None and px is not None:
                 face = prev.face  # the face mesh ran on an earlier frame: keep its result
-            det = Detection((w, h), px, vis, world, hands, face, time.perf_counter() - t0)
+            det = Detection((w, h), px, vis, world, hands, face, time.perf_counter() - t0, cpu)
             if self.hand_mode == "crops" and prev is None and px is not None and self._pool is not None:
                 det.hands = self._run_hands(rgb, det)  # first frame: no earlier wrists to crop around
             self._prev = det
