@@ -160,13 +160,13 @@ class Perception:
         sol = mp.solutions
         self._pose = sol.pose.Pose(static_image_mode=static, model_complexity=1, smooth_landmarks=not static)
         # full frame: the naive pipeline's hands, and the crop pipeline's occasional look around
-        self._hands = sol.hands.Hands(static_image_mode=True, max_num_hands=2, model_complexity=hand_complexity) \
-            if hands == "crops" else \
-            sol.hands.Hands(static_image_mode=static, max_num_hands=2, model_complexity=hand_complexity)
+        self._hands = sol.hands.Hands(static_image_mode=static or hands == "crops", max_num_hands=2,
+                                      model_complexity=hand_complexity)
         # one tracker per hand crop: a tracked hand skips the palm detector
         self._hand = {s: sol.hands.Hands(static_image_mode=static, max_num_hands=1, model_complexity=hand_complexity)
                       for s in SIDES} if hands == "crops" else {}
-        self.full_every = max(1, int(full_every))
+        # still images: every look on every image
+        self.full_every = 1 if static else max(1, int(full_every))
         self.search_every = 1 if static else max(1, int(search_every))
         self._face = sol.face_mesh.FaceMesh(static_image_mode=static, max_num_faces=1)
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="sg-pose") if parallel else None
