@@ -76,3 +76,19 @@ def test_astronaut_faces_the_camera(detections):
     d = head_direction(det.face, cam)
     assert abs(np.linalg.norm(d) - 1) < 1e-9
     assert d @ -cam.R[:, 2] > 0.8                                # roughly back at the camera
+
+
+def test_preview_draws_bones_and_hands_where_they_were_found(detections):
+    from stargazer.sensing.draw import HAND_COLOURS, draw_detection
+
+    img, det = detections["messi5.jpg"]
+    out = draw_detection(img, det)
+    assert out.shape == img.shape and out is not img and not np.array_equal(out, img)
+    changed = np.any(out != img, axis=2)
+    for p in det.joints_px.values():
+        u, v = np.round(p).astype(int)
+        assert changed[v, u]
+    for side, lm in det.hands.items():
+        u, v = np.round(lm[8]).astype(int)
+        assert np.abs(out[v - 1:v + 2, u - 1:u + 2].astype(int) - HAND_COLOURS[side]).sum(axis=2).min() < 60
+    assert np.array_equal(draw_detection(img, None), img)
