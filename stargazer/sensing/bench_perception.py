@@ -42,7 +42,7 @@ def _frames(path: str, n: int) -> list[np.ndarray]:
 
     cap = cv2.VideoCapture(path)
     if not cap.isOpened():
-        raise SystemExit(f"stargazer bench perception: cannot open {path} (install the Debian package opencv-doc)")
+        return []
     out = []
     while len(out) < n:
         ok, f = cap.read()
@@ -94,7 +94,8 @@ def run(args: argparse.Namespace) -> int:
     n = args.frames + args.warmup
     frames = _frames(args.video, n)
     if not frames:
-        print(f"stargazer bench perception: no frames in {args.video}", file=sys.stderr)
+        print(f"stargazer bench perception: no frames in {args.video} (the default video comes with the Debian "
+              "package opencv-doc)", file=sys.stderr)
         return 2
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"perception: {len(frames)} frames of {Path(args.video).name} at 640x480, {os.cpu_count()} cores, "
