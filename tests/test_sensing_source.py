@@ -15,6 +15,15 @@ from stargazer.sensing.source import CameraInstructorSource
 DATA = "/usr/share/doc/opencv-doc/examples/data/"
 
 
+@pytest.fixture(scope="module")
+def perception():
+    """One set of MediaPipe graphs (about 400 MB) for the module's sources, one after another."""
+    from stargazer.sensing.detect import Perception
+
+    with Perception() as p:
+        yield p
+
+
 def _clip(tmp_path, name, n, size=None):
     """The first ``n`` frames of an opencv-doc video, at its frame rate, as an MJPG AVI."""
     import cv2
@@ -47,11 +56,11 @@ def _run(src, t0, until):
 
 
 @pytest.mark.slow
-def test_megamind_clip_gives_states_at_the_files_frame_rate(tmp_path):
+def test_megamind_clip_gives_states_at_the_files_frame_rate(tmp_path, perception):
     path, fps = _clip(tmp_path, "Megamind.avi", 30)
     lines = []
     t0 = time.monotonic()
-    src = CameraInstructorSource(str(path), CameraModel.default(), log=lines.append)
+    src = CameraInstructorSource(str(path), CameraModel.default(), log=lines.append, perception=perception)
     try:
         assert src.live and src.duration == pytest.approx(30 / fps, rel=0.01) and src.name == f"camera:{path}"
         states = _run(src, t0, lambda: src.ended)
@@ -76,9 +85,10 @@ def test_megamind_clip_gives_states_at_the_files_frame_rate(tmp_path):
 
 
 @pytest.mark.slow
-def test_megamind_unpaced_every_frame_has_body_face_and_hands_show(tmp_path):
+def test_megamind_unpaced_every_frame_has_body_face_and_hands_show(tmp_path, perception):
     path, _ = _clip(tmp_path, "Megamind.avi", 20)
-    src = CameraInstructorSource(str(path), CameraModel.default(), log=lambda m: None, pace=False)
+    src = CameraInstructorSource(str(path), CameraModel.default(), log=lambda m: None, pace=False,
+                                 perception=perception)
     try:
         t0 = time.monotonic()
         states = _run(src, t0, lambda: src.ended) + src.poll(time.monotonic() - t0)
@@ -93,11 +103,12 @@ def test_megamind_unpaced_every_frame_has_body_face_and_hands_show(tmp_path):
 
 
 @pytest.mark.slow
-def test_vtest_people_too_small_no_body_subject_lost(tmp_path):
+def test_vtest_people_too_small_no_body_subject_lost(tmp_path, perception):
     path, fps = _clip(tmp_path, "vtest.avi", 12)
     lines = []
     t0 = time.monotonic()
-    src = CameraInstructorSource(str(path), CameraModel.default(), log=lines.append, pace=False)
+    src = CameraInstructorSource(str(path), CameraModel.default(), log=lines.append, pace=False,
+                                 perception=perception)
     try:
         states = _run(src, t0, lambda: src.ended)
         states += src.poll(time.monotonic() - t0)
@@ -108,7 +119,7 @@ def test_vtest_people_too_small_no_body_subject_lost(tmp_path):
         src.close()
 
 
-def test_a_device_that_errors_mid_take_goes_quiet_with_one_line(tmp_path, monkeypatch):
+def test_a_device_that_errors_mid_take_goes_quiet_with_one_line(tmp_path, monkeypatch, perception):
     from stargazer.robot.camera_capture import CameraCapture
 
     path, _ = _clip(tmp_path, "vtest.avi", 8, size=(320, 240))
@@ -122,7 +133,8 @@ def test_a_device_that_errors_mid_take_goes_quiet_with_one_line(tmp_path, monkey
 
     monkeypatch.setattr(CameraCapture, "read", failing_read)
     lines = []
-    src = CameraInstructorSource(str(path), CameraModel.default(), log=lines.append, pace=False)
+    src = CameraInstructorSource(str(path), CameraModel.default(), log=lines.append, pace=False,
+                                 perception=perception)
     try:
         assert src.wait_ready(60) and src.stats["frames"] == 0   # a file waits for the take's first poll
         time.sleep(0.2)
@@ -146,7 +158,7 @@ def test_unopenable_sources_are_user_errors(tmp_path):
 
 
 @pytest.mark.slow
-def test_realsense_depth_source_places_joints_on_the_depth_plane(tmp_path):
+def test_realsense_depth_source_places_joints_on_the_depth_plane(tmp_path, perception):
     pytest.importorskip("pyrealsense2", reason="pyrealsense2 needs libusb-1.0-0")
     import cv2
 
@@ -162,7 +174,7 @@ def test_realsense_depth_source_places_joints_on_the_depth_plane(tmp_path):
     plane = np.full((480, 640), 1600, np.uint16)           # everything 1.6 m along the optical axis
     lines = []
     # the device counts as failed after 3 s without a frame: longer than processing one takes
-    src = CameraInstructorSource(None, cam, depth=dev.frames, log=lines.append, timeout=3.0)
+    src = CameraInstructorSource(None, cam, depth=dev.frames, log=lines.append, timeout=3.0, perception=perception)
     try:
         assert src.wait_ready(60)
         t0 = time.monotonic()

@@ -138,6 +138,19 @@ def _crop(rgb: np.ndarray, box: tuple[int, int, int], out: int) -> np.ndarray:
     return cv2.resize(tile, (out, out), interpolation=cv2.INTER_AREA if e > out else cv2.INTER_LINEAR)
 
 
+def _trim_heap() -> None:
+    """Return freed heap pages to the OS (glibc keeps them otherwise; RSS would stay high)."""
+    import ctypes
+    import ctypes.util
+    import gc
+
+    gc.collect()
+    try:
+        ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):  # not glibc
+        pass
+
+
 def _timed(cpu: dict, key: str, fn, *args):
     """``fn(*args)``, adding the process CPU time it took to ``cpu[key]``."""
     c = time.process_time()
@@ -289,12 +302,23 @@ class Perception:
             self._prev = det
         return det
 
+    def reset(self) -> None:
+        """Forget the tracking state (a new video stream starts)."""
+        with self._lock:
+            for g in (self._pose, self._hands, self._face, *self._hand.values()):
+                g.reset()
+            self._prev, self._tracked, self._n = None, {}, 0
+
     def close(self) -> None:
+        """Stop the graphs and hand their memory back (about 400 MB for the five graphs)."""
         for g in (self._pose, self._hands, self._face, *self._hand.values()):
             if g is not None:
                 g.close()
         if self._pool is not None:
             self._pool.shutdown(wait=True)
+        self._pose = self._hands = self._face = None
+        self._hand, self._prev = {}, None
+        _trim_heap()
 
     def __enter__(self) -> "Perception":
         return self

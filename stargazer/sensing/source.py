@@ -70,7 +70,8 @@ class CameraInstructorSource:
     :class:`~stargazer.sensing.realsense.RealSenseFrames` (e.g. a software device's).
     ``duration``: seconds of the take (default: a file's length, else None).  ``pace``: play a
     file at its frame rate (False: process every frame, as fast as inference goes).
-    ``perception``: a :class:`~stargazer.sensing.detect.Perception` to use.  ``log``: where
+    ``perception``: a :class:`~stargazer.sensing.detect.Perception` to use (the caller closes
+    it; one costs about 400 MB, so share one across sources that run one after another).  ``log``: where
     the one-line messages go (default stderr).  ``timeout``: seconds without a RealSense
     frame that count as a failed device.
     """
@@ -110,6 +111,7 @@ class CameraInstructorSource:
         self.pace = pace and self.kind == "file"
         self.timeout = float(timeout)
         self._perception = perception
+        self._own_perception = perception is None  # close only what this source made
         self._lifter = None
         self._slot: tuple | None = None
         self._cv = threading.Condition()
@@ -190,6 +192,8 @@ class CameraInstructorSource:
         try:
             if self._perception is None:
                 self._perception = Perception()
+            else:
+                self._perception.reset()  # a shared one: nothing tracked in another stream carries over
         except Exception as err:
             self._fail(f"MediaPipe could not start ({err})")
             self._ready.set()
@@ -306,7 +310,7 @@ class CameraInstructorSource:
             self._cap.close()
         if self._rs is not None:
             self._rs.close()
-        if self._perception is not None and not self._threads[1].is_alive():
+        if self._own_perception and self._perception is not None and not self._threads[1].is_alive():
             self._perception.close()
             self._perception = None
 
