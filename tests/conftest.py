@@ -3,6 +3,9 @@
 ``require_system(cmd, package)`` skips a test when a Debian package is missing on a
 developer machine, but fails it under CI (``STARGAZER_CI=1``), where ``.ci/run`` installs it;
 ``require_data(path, package)`` does the same for a data file a package ships.
+``spawn_child`` (fixture, one per module) is a fresh Python process to run test bodies in
+(``spawn_child.submit(fn, *args).result()``), for work whose memory must not stay in the
+worker: MediaPipe's graphs take ~400 MB, and a worker's peak RSS is read by later tests.
 ``copy_default_tree(dir)`` copies the shipped default tree (and what it imports) to edit it.
 ``stream(smoother, monitor, steps)`` runs a smoother at 1 kHz through a limit monitor.
 ``wait_for(pred, timeout)`` polls until ``pred()`` is true (returns False on time-out);
@@ -83,3 +86,12 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def spawn_child():
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        yield pool

@@ -23,14 +23,23 @@ def _photo(name):
     return cv2.cvtColor(cv2.imread(str(require_data(DATA + name, "opencv-doc"))), cv2.COLOR_BGR2RGB)
 
 
-@pytest.fixture(scope="module")
-def detections():
+PHOTOS = ("astronaut", "messi5.jpg", "basketball1.png")
+
+
+def _detect_all():
     out = {}
     with Perception(static=True, parallel=False) as p:   # hands on the wrist crops, as live
-        for name in ("astronaut", "messi5.jpg", "basketball1.png"):
+        for name in PHOTOS:
             img = _photo(name)
             out[name] = (img, p.process(img))
     return out
+
+
+@pytest.fixture(scope="module")
+def detections(spawn_child):
+    for name in PHOTOS[1:]:
+        require_data(DATA + name, "opencv-doc")
+    return spawn_child.submit(_detect_all).result()   # MediaPipe's memory stays in the child
 
 
 @pytest.mark.parametrize("name", ["astronaut", "messi5.jpg", "basketball1.png"])

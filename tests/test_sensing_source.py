@@ -1,8 +1,12 @@
 """CameraInstructorSource end to end on real video files (and a RealSense software device):
 states come out on the session clock, a file plays at its own frame rate, and a camera that
-ends or fails mid-take prints one line and goes quiet without raising."""
+ends or fails mid-take prints one line and goes quiet without raising.
+
+The bodies run in a ``spawn_child`` process sharing one Perception: MediaPipe's ~400 MB must
+not stay in the pytest worker (later tests read its peak RSS)."""
 
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,13 +19,17 @@ from stargazer.sensing.source import CameraInstructorSource
 DATA = "/usr/share/doc/opencv-doc/examples/data/"
 
 
-@pytest.fixture(scope="module")
-def perception():
-    """One set of MediaPipe graphs (about 400 MB) for the module's sources, one after another."""
-    from stargazer.sensing.detect import Perception
+_PERCEPTION = []
 
-    with Perception() as p:
-        yield p
+
+def _perception():
+    """One set of MediaPipe graphs (about 400 MB) for the module's sources, one after another,
+    in the ``spawn_child`` process that runs the bodies (so the memory leaves with it)."""
+    if not _PERCEPTION:
+        from stargazer.sensing.detect import Perception
+
+        _PERCEPTION.append(Perception())
+    return _PERCEPTION[0]
 
 
 def _clip(tmp_path, name, n, size=None):
@@ -55,12 +63,12 @@ def _run(src, t0, until):
     return states
 
 
-@pytest.mark.slow
-def test_megamind_clip_gives_states_at_the_files_frame_rate(tmp_path, perception):
+def _megamind_clip_gives_states_at_the_files_frame_rate(tmp_path):
+    tmp_path = Path(tmp_path)
     path, fps = _clip(tmp_path, "Megamind.avi", 30)
     lines = []
     t0 = time.monotonic()
-    src = CameraInstructorSource(str(path), CameraModel.default(), log=lines.append, perception=perception)
+    src = CameraInstructorSource(str(path), CameraModel.default(), log=lines.append, perception=_perception())
     try:
         assert src.live and src.duration == pytest.approx(30 / fps, rel=0.01) and src.name == f"camera:{path}"
         states = _run(src, t0, lambda: src.ended)
@@ -83,12 +91,17 @@ def test_megamind_clip_gives_states_at_the_files_frame_rate(tmp_path, perception
     finally:
         src.close()
 
-
 @pytest.mark.slow
-def test_megamind_unpaced_every_frame_has_body_face_and_hands_show(tmp_path, perception):
+def test_megamind_clip_gives_states_at_the_files_frame_rate(tmp_path, spawn_child):
+    require_data(DATA + "Megamind.avi", "opencv-doc")
+    spawn_child.submit(_megamind_clip_gives_states_at_the_files_frame_rate, str(tmp_path)).result()
+
+
+def _megamind_unpaced_every_frame_has_body_face_and_hands_show(tmp_path):
+    tmp_path = Path(tmp_path)
     path, _ = _clip(tmp_path, "Megamind.avi", 20)
     src = CameraInstructorSource(str(path), CameraModel.default(), log=lambda m: None, pace=False,
-                                 perception=perception)
+                                 perception=_perception())
     try:
         t0 = time.monotonic()
         states = _run(src, t0, lambda: src.ended) + src.poll(time.monotonic() - t0)
@@ -101,14 +114,19 @@ def test_megamind_unpaced_every_frame_has_body_face_and_hands_show(tmp_path, per
     finally:
         src.close()
 
-
 @pytest.mark.slow
-def test_vtest_people_too_small_no_body_subject_lost(tmp_path, perception):
+def test_megamind_unpaced_every_frame_has_body_face_and_hands_show(tmp_path, spawn_child):
+    require_data(DATA + "Megamind.avi", "opencv-doc")
+    spawn_child.submit(_megamind_unpaced_every_frame_has_body_face_and_hands_show, str(tmp_path)).result()
+
+
+def _vtest_people_too_small_no_body_subject_lost(tmp_path):
+    tmp_path = Path(tmp_path)
     path, fps = _clip(tmp_path, "vtest.avi", 12)
     lines = []
     t0 = time.monotonic()
     src = CameraInstructorSource(str(path), CameraModel.default(), log=lines.append, pace=False,
-                                 perception=perception)
+                                 perception=_perception())
     try:
         states = _run(src, t0, lambda: src.ended)
         states += src.poll(time.monotonic() - t0)
@@ -118,11 +136,16 @@ def test_vtest_people_too_small_no_body_subject_lost(tmp_path, perception):
     finally:
         src.close()
 
+@pytest.mark.slow
+def test_vtest_people_too_small_no_body_subject_lost(tmp_path, spawn_child):
+    require_data(DATA + "vtest.avi", "opencv-doc")
+    spawn_child.submit(_vtest_people_too_small_no_body_subject_lost, str(tmp_path)).result()
 
-def test_a_device_that_errors_mid_take_goes_quiet_with_one_line(tmp_path, monkeypatch, perception):
+
+def _a_device_that_errors_mid_take_goes_quiet_with_one_line(tmp_path):
     from stargazer.robot.camera_capture import CameraCapture
 
-    path, _ = _clip(tmp_path, "vtest.avi", 8, size=(320, 240))
+    path, _ = _clip(Path(tmp_path), "vtest.avi", 8, size=(320, 240))
     real_read, calls = CameraCapture.read, []
 
     def failing_read(self):          # a driver that breaks after 4 frames (no real camera here)
@@ -131,10 +154,10 @@ def test_a_device_that_errors_mid_take_goes_quiet_with_one_line(tmp_path, monkey
             raise OSError("VIDIOC_DQBUF: No such device")
         return real_read(self)
 
-    monkeypatch.setattr(CameraCapture, "read", failing_read)
+    CameraCapture.read = failing_read
     lines = []
     src = CameraInstructorSource(str(path), CameraModel.default(), log=lines.append, pace=False,
-                                 perception=perception)
+                                 perception=_perception())
     try:
         assert src.wait_ready(60) and src.stats["frames"] == 0   # a file waits for the take's first poll
         time.sleep(0.2)
@@ -146,6 +169,12 @@ def test_a_device_that_errors_mid_take_goes_quiet_with_one_line(tmp_path, monkey
         assert len(lines) == 1 and "No such device" in lines[0] and "OSError" in lines[0]
     finally:
         src.close()
+        CameraCapture.read = real_read
+
+
+def test_a_device_that_errors_mid_take_goes_quiet_with_one_line(tmp_path, spawn_child):
+    require_data(DATA + "vtest.avi", "opencv-doc")
+    spawn_child.submit(_a_device_that_errors_mid_take_goes_quiet_with_one_line, str(tmp_path)).result()
 
 
 def test_unopenable_sources_are_user_errors(tmp_path):
@@ -157,9 +186,8 @@ def test_unopenable_sources_are_user_errors(tmp_path):
         CameraInstructorSource(str(bad))
 
 
-@pytest.mark.slow
-def test_realsense_depth_source_places_joints_on_the_depth_plane(tmp_path, perception):
-    pytest.importorskip("pyrealsense2", reason="pyrealsense2 needs libusb-1.0-0")
+def _realsense_depth_source_places_joints_on_the_depth_plane(tmp_path):
+    tmp_path = Path(tmp_path)
     import cv2
 
     from stargazer.sensing.realsense import SoftwareRealSense
@@ -174,7 +202,7 @@ def test_realsense_depth_source_places_joints_on_the_depth_plane(tmp_path, perce
     plane = np.full((480, 640), 1600, np.uint16)           # everything 1.6 m along the optical axis
     lines = []
     # the device counts as failed after 3 s without a frame: longer than processing one takes
-    src = CameraInstructorSource(None, cam, depth=dev.frames, log=lines.append, timeout=3.0, perception=perception)
+    src = CameraInstructorSource(None, cam, depth=dev.frames, log=lines.append, timeout=3.0, perception=_perception())
     try:
         assert src.wait_ready(60)
         t0 = time.monotonic()
@@ -193,3 +221,10 @@ def test_realsense_depth_source_places_joints_on_the_depth_plane(tmp_path, perce
         assert src.poll(time.monotonic() - t0 + 1) == []
     finally:
         src.close()
+
+
+@pytest.mark.slow
+def test_realsense_depth_source_places_joints_on_the_depth_plane(tmp_path, spawn_child):
+    pytest.importorskip("pyrealsense2", reason="pyrealsense2 needs libusb-1.0-0")
+    require_data(DATA + "Megamind.avi", "opencv-doc")
+    spawn_child.submit(_realsense_depth_source_places_joints_on_the_depth_plane, str(tmp_path)).result()
