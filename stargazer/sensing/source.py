@@ -277,6 +277,13 @@ class CameraInstructorSource:
     def cues_at(self, t: float):
         return None
 
+    def rebase(self, t: float) -> None:
+        """Session time ``t`` is now again (after a pause): states captured during the pause
+        are dropped, and the next ones are stamped from here."""
+        with self._cv:
+            self._out.clear()
+        self._offset = time.monotonic() - t
+
     def sensor_model(self) -> dict:
         """What the log and metrics record about this sensor."""
         return {"kind": "camera", "name": self.name, "depth": "realsense" if self._rs is not None else None,
