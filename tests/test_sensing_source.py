@@ -32,6 +32,12 @@ def _perception():
     return _PERCEPTION[0]
 
 
+def _in_child(spawn_child, body, tmp_path, video: str) -> None:
+    """Run ``body(tmp_path)`` in the module's child process (its assertions fail the test)."""
+    require_data(DATA + video, "opencv-doc")
+    spawn_child.submit(body, str(tmp_path)).result()
+
+
 def _clip(tmp_path, name, n, size=None):
     """The first ``n`` frames of an opencv-doc video, at its frame rate, as an MJPG AVI."""
     import cv2
@@ -91,10 +97,10 @@ def _megamind_clip_gives_states_at_the_files_frame_rate(tmp_path):
     finally:
         src.close()
 
+
 @pytest.mark.slow
 def test_megamind_clip_gives_states_at_the_files_frame_rate(tmp_path, spawn_child):
-    require_data(DATA + "Megamind.avi", "opencv-doc")
-    spawn_child.submit(_megamind_clip_gives_states_at_the_files_frame_rate, str(tmp_path)).result()
+    _in_child(spawn_child, _megamind_clip_gives_states_at_the_files_frame_rate, tmp_path, "Megamind.avi")
 
 
 def _megamind_unpaced_every_frame_has_body_face_and_hands_show(tmp_path):
@@ -114,10 +120,10 @@ def _megamind_unpaced_every_frame_has_body_face_and_hands_show(tmp_path):
     finally:
         src.close()
 
+
 @pytest.mark.slow
 def test_megamind_unpaced_every_frame_has_body_face_and_hands_show(tmp_path, spawn_child):
-    require_data(DATA + "Megamind.avi", "opencv-doc")
-    spawn_child.submit(_megamind_unpaced_every_frame_has_body_face_and_hands_show, str(tmp_path)).result()
+    _in_child(spawn_child, _megamind_unpaced_every_frame_has_body_face_and_hands_show, tmp_path, "Megamind.avi")
 
 
 def _vtest_people_too_small_no_body_subject_lost(tmp_path):
@@ -136,10 +142,10 @@ def _vtest_people_too_small_no_body_subject_lost(tmp_path):
     finally:
         src.close()
 
+
 @pytest.mark.slow
 def test_vtest_people_too_small_no_body_subject_lost(tmp_path, spawn_child):
-    require_data(DATA + "vtest.avi", "opencv-doc")
-    spawn_child.submit(_vtest_people_too_small_no_body_subject_lost, str(tmp_path)).result()
+    _in_child(spawn_child, _vtest_people_too_small_no_body_subject_lost, tmp_path, "vtest.avi")
 
 
 def _a_device_that_errors_mid_take_goes_quiet_with_one_line(tmp_path):
@@ -173,8 +179,7 @@ def _a_device_that_errors_mid_take_goes_quiet_with_one_line(tmp_path):
 
 
 def test_a_device_that_errors_mid_take_goes_quiet_with_one_line(tmp_path, spawn_child):
-    require_data(DATA + "vtest.avi", "opencv-doc")
-    spawn_child.submit(_a_device_that_errors_mid_take_goes_quiet_with_one_line, str(tmp_path)).result()
+    _in_child(spawn_child, _a_device_that_errors_mid_take_goes_quiet_with_one_line, tmp_path, "vtest.avi")
 
 
 def test_unopenable_sources_are_user_errors(tmp_path):
@@ -226,5 +231,4 @@ def _realsense_depth_source_places_joints_on_the_depth_plane(tmp_path):
 @pytest.mark.slow
 def test_realsense_depth_source_places_joints_on_the_depth_plane(tmp_path, spawn_child):
     pytest.importorskip("pyrealsense2", reason="pyrealsense2 needs libusb-1.0-0")
-    require_data(DATA + "Megamind.avi", "opencv-doc")
-    spawn_child.submit(_realsense_depth_source_places_joints_on_the_depth_plane, str(tmp_path)).result()
+    _in_child(spawn_child, _realsense_depth_source_places_joints_on_the_depth_plane, tmp_path, "Megamind.avi")
