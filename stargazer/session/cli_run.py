@@ -155,7 +155,12 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, tree_default: str 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", help="bundled scenario name (lego, smoke, ...) or a scenario YAML")
     parser.add_argument("--source", default="scenario", metavar="SOURCE",
-                        help="cue source: scenario (default), udp, or log:PATH (a recorded session.mcap)")
+                        help="cue source: scenario (default), udp, camera:SRC (a webcam index, stream URL or video "
+                             "file seen through MediaPipe), or log:PATH (a recorded session.mcap)")
+    parser.add_argument("--depth", choices=["realsense"], help="with --source camera:SRC: an RGB-D camera (SRC is its "
+                        "serial number, or 0 for the first one found)")
+    parser.add_argument("--calibration", metavar="FILE",
+                        help="with --source camera:SRC: the sensing camera's calibration (stargazer calibrate extrinsics)")
     parser.add_argument("--udp-host", default="127.0.0.1", help="address the UDP inputs bind to (default 127.0.0.1)")
     parser.add_argument("--sensor", action="append", default=[], metavar="KEY=VALUE", type=_sensor_setting,
                         help="simulated sensor setting for a scenario, e.g. latency_s=0.1, jitter_m=0.01, "
@@ -253,8 +258,12 @@ def run(args) -> int:
 
         raise UserError("stargazer run: give --scenario NAME|FILE (bundled: see stargazer/sim/scenarios), "
                         "or --source udp|log:PATH")
-    if args.source == "udp":
+    if args.source == "udp" or args.source.startswith("camera:"):
         cfg.realtime = True
+    if (args.depth or args.calibration) and not args.source.startswith("camera:"):
+        from ..errors import UserError
+
+        raise UserError("--depth and --calibration go with --source camera:SRC")
     if args.source == "udp":
         ports = {f"{name}_port": port for name, port in args.udp_port}
         from ..cues.params import DetectorParams
@@ -274,6 +283,7 @@ def run(args) -> int:
             from ..sim.sensor import SensorModel
 
             sensor = SensorModel().replaced(**dict(args.sensor))
-        source = open_source(args.source, args.scenario, seed=cfg.seed, sensor=sensor)
+        source = open_source(args.source, args.scenario, seed=cfg.seed, sensor=sensor, duration=args.duration,
+                             calibration=args.calibration, depth=args.depth)
     cfg.scenario_name = args.scenario if args.source in (None, "scenario") else getattr(source, "scenario", None)
     return execute(cfg, source)

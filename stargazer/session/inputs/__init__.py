@@ -20,12 +20,37 @@ from .recorded import LogSource
 from .scenario import ScenarioSource
 from .udp import UdpSource
 
-__all__ = ["InstructorSource", "LogSource", "ScenarioSource", "UdpSource", "open_source"]
+__all__ = ["InstructorSource", "LogSource", "ScenarioSource", "UdpSource", "open_camera", "open_source"]
+
+
+def open_camera(src: str, calibration: str | None = None, depth: str | None = None,
+                duration: float | None = None) -> InstructorSource:
+    """A camera seen through MediaPipe (:class:`~stargazer.sensing.source.CameraInstructorSource`).
+
+    ``src``: a device index, a stream URL or a video file (with ``depth="realsense"``: a serial
+    number, or a digit for the first RealSense); ``calibration``: a ``stargazer calibrate`` file
+    with the camera's pose in the robot base frame (None: an uncalibrated guess, with a warning).
+    """
+    import sys
+
+    from ...sensing.source import CameraInstructorSource
+
+    if depth not in (None, "realsense"):
+        raise UserError(f"unknown depth camera '{depth}' (use realsense, or none for a plain webcam)")
+    cam = None
+    if calibration:
+        from ...sensing.calibration import load_camera_model
+
+        cam = load_camera_model(calibration)
+    else:
+        print("warning: no --calibration: the camera's pose is a guess (run stargazer calibrate extrinsics)",
+              file=sys.stderr)
+    return CameraInstructorSource(src, cam, depth=depth, duration=duration)
 
 
 def open_source(spec: str | None, scenario: str | None, seed: int = 0, duration: float | None = None, sensor=None,
-                **udp) -> InstructorSource:
-    """The source a ``--source`` argument names: ``scenario`` (default), ``udp``, ``log:PATH``."""
+                calibration: str | None = None, depth: str | None = None, **udp) -> InstructorSource:
+    """The source a ``--source`` argument names: ``scenario`` (default), ``udp``, ``camera:SRC``, ``log:PATH``."""
     spec = spec or "scenario"
     if spec == "scenario":
         if not scenario:
@@ -35,4 +60,6 @@ def open_source(spec: str | None, scenario: str | None, seed: int = 0, duration:
         return UdpSource(duration=duration, **udp)
     if spec.startswith("log:"):
         return LogSource(spec[4:], mode="instructor")
-    raise UserError(f"unknown cue source '{spec}' (use scenario, udp or log:PATH)")
+    if spec.startswith("camera:"):
+        return open_camera(spec[len("camera:"):], calibration=calibration, depth=depth, duration=duration)
+    raise UserError(f"unknown cue source '{spec}' (use scenario, udp, camera:SRC or log:PATH)")

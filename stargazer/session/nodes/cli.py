@@ -61,6 +61,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     src = s.add_mutually_exclusive_group(required=True)
     src.add_argument("--scenario", help="bundled scenario name (smoke, lego, ...) or a scenario YAML")
     src.add_argument("--udp", action="store_true", help="forward the prototype's UDP sensor streams (live)")
+    src.add_argument("--camera", metavar="SRC", help="a camera seen through MediaPipe: device index, stream URL or "
+                     "video file (live)")
+    s.add_argument("--depth", choices=["realsense"], help="with --camera: an RGB-D camera (SRC: serial, or 0)")
+    s.add_argument("--calibration", metavar="FILE", help="with --camera: the sensing camera's calibration file")
     s.add_argument("--udp-host", default="127.0.0.1", help="address the UDP inputs bind to")
     s.add_argument("--seed", type=int, default=0, help="seed of the simulated sensors")
     pace = s.add_mutually_exclusive_group()
@@ -197,10 +201,12 @@ def run(args) -> int:
         cfg = SessionConfig(backend=args.backend, video=False, **franka_settings(args))
         backend = make_backend(args.backend, **backend_settings(cfg))
     if role == "sensors":
-        from ..inputs import ScenarioSource, UdpSource
+        from ..inputs import ScenarioSource, UdpSource, open_camera
 
         if args.udp:
             source = UdpSource(duration=args.duration, host=args.udp_host)
+        elif args.camera is not None:
+            source = open_camera(args.camera, calibration=args.calibration, depth=args.depth, duration=args.duration)
         else:
             source = ScenarioSource(args.scenario, seed=args.seed)
     bus = open_bus(args, checked)
