@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from .monitor.preview import ZOOM_TAU
+from .outputs.foxglove import FoxgloveOptions
 from .watchdog import WatchdogConfig
 
 
@@ -62,6 +63,10 @@ class SessionConfig:
     #: a YAML file overriding ``stargazer/cues/detectors.yaml`` (only the parameters it names)
     detectors: str | None = None
     camera_zoom_time: float = 0.6
+    #: the foxglove.* channels of session.mcap (the take as a Foxglove scene); FoxgloveOptions(enabled=False): none
+    foxglove: FoxgloveOptions = field(default_factory=FoxgloveOptions)
+    #: a calibration file with the sensing camera's pose (``stargazer calibrate extrinsics``), drawn on /tf
+    sensing_camera: str | None = None
 
 
 @dataclass

@@ -52,6 +52,7 @@ from ..robot.guarded_stream import GuardedStream
 from ..robot.keepout import KeepOut
 from .config import SessionConfig, SessionResult
 from .controls import LiveControls
+from .outputs.foxglove import FoxgloveScene
 from .outputs.frames import Frames
 from .outputs.log import SessionLog, plain
 from .outputs.metrics import compute_metrics
@@ -132,6 +133,7 @@ class Session:
     # ------------------------------------------------------------------ logging helpers
     def _emit(self, topic: str, msg: dict, keep: bool | dict = False) -> None:
         self.log.write(topic, msg)
+        self.scene.observe(topic, msg)  # the foxglove.* mirror (skeletons, events, shots)
         if keep:
             self.records[topic].append(msg if keep is True else keep)
 
@@ -308,6 +310,7 @@ class Session:
         self._emit("/planner", rec, keep={k: rec[k] for k in ("t", "status", "solve_ms", "framing_error_actual",
                                                               "framing_error_truth", "shot")})
         self._emit("/robot/state", {"t": t, "q": np.round(q_meas, 6).tolist(), "dq": np.round(dq_meas, 6).tolist()})
+        self.scene.plan(t, req, res, q_meas, self.keepout)  # frustum, subject, horizon, keep-out (never raises)
 
     def _overlay_info(self) -> dict:
         rec = self._shot_rec or {}
@@ -347,6 +350,7 @@ class Session:
         self.out.mkdir(parents=True, exist_ok=True)
         outputs: dict[str, Path] = {"log": self.out / "session.mcap", "metrics": self.out / "metrics.json"}
         self.log = SessionLog(outputs["log"])
+        self.scene = FoxgloveScene.for_session(self.log, self.kin, cfg, self.source, faults=self._fault)
         self._err_counts = {}
         duration = self.source.duration
         if cfg.duration is not None:
@@ -365,7 +369,8 @@ class Session:
         # a monitor elsewhere (the director node's, on the bus) draws its own preview
         monitor_frames = self.monitor is not None and self.monitor.wants_frames
         self.frames = Frames(cfg, self.out, emit=self._emit, faults=self._fault, events=self._event,
-                             publish=self._publish, monitor_frames=monitor_frames, clock=lambda: self.t_now)
+                             publish=self._publish, monitor_frames=monitor_frames, clock=lambda: self.t_now,
+                             scene=self.scene)
         try:
             self.frames.open(self.backend.name, outputs)
         except Exception:
@@ -415,6 +420,7 @@ class Session:
                 if sched.director(i):
                     wall0 += self.controls.wait(t, lambda: self._interrupted)
                     self._director_tick(t)
+                    self.scene.robot(t, self.stream.q)  # /tf at 30 Hz
                 if sched.planner(i):
                     self._planner_tick(t)
                     if paced:

@@ -5,7 +5,7 @@ A frame is the backend's render (in a second process for PyBullet,
 (``--camera``), at the shot's eased digital zoom::
 
     frames = Frames(cfg, out, emit=log_write, faults=on_fault, events=on_event, publish=monitor_publish,
-                    monitor_frames=True)
+                    monitor_frames=True, scene=foxglove_scene)   # scene: small JPEGs for the log (optional)
     frames.open(backend_name, outputs)              # recorders / render worker / camera
     frames.frame(t, index, q=sent, request=req, info=overlay_info, source=src, backend=arm)
     frames.drop(t, index, "behind the wall clock")  # a live take: skip it, the video repeats the last picture
@@ -31,7 +31,7 @@ def fov_deg(zoom: float) -> float:
 
 class Frames:
     def __init__(self, cfg, out: Path, *, emit: Callable, faults: Callable, events: Callable, publish: Callable,
-                 monitor_frames: bool, clock: Callable[[], float]):
+                 monitor_frames: bool, clock: Callable[[], float], scene=None):
         self.cfg = cfg
         self.out = Path(out)
         self._emit = emit
@@ -41,6 +41,9 @@ class Frames:
         #: a monitor that shows the picture (the in-process page; not the director node's bus)
         self.monitor_frames = monitor_frames
         self._clock = clock
+        #: a :class:`~.foxglove.FoxgloveScene` that keeps every Nth picture, small, in the log
+        self.scene = scene
+        self._log_pending: dict[int, tuple[float, float, tuple[int, int]]] = {}  # index -> (t, zoom, size)
         self.recorder = self.overlay_recorder = self.render_worker = None
         self.camera = None
         self.camera_held = 0
@@ -102,6 +105,7 @@ class Frames:
             try:
                 frames = self.render_worker.close()
                 worker_rss = self.render_worker.peak_rss_mb
+                self._log_jpegs()  # the frames finished while closing
                 for e in self.render_worker.errors[:5]:
                     self._event(t_end, "error", f"render worker: {e}")
             except Exception as err:
@@ -143,10 +147,11 @@ class Frames:
         if not (self.recorder or self.render_worker or self.monitor_frames):
             return  # the avatar only matters for pictures
         want_jpeg = self.monitor_frames and index % 2 == 0
+        log_spec = None if self.scene is None else self.scene.image_spec(index, self.cfg.fps)
         if self.recorder is None and self.render_worker is None and not want_jpeg and self.camera is None:
             return
         if self.camera is not None:
-            self._camera_frame(t, index, request, info, want_jpeg)
+            self._camera_frame(t, index, request, info, want_jpeg, log_spec)
             return
         truth = None
         try:
@@ -163,9 +168,12 @@ class Frames:
             self._emit("/camera/frame", {"t": t, "index": index, "zoom": round(self.zoom, 4)})
         if self.render_worker is not None:
             try:
-                self.render_worker.submit(index, t, q, truth_d, fov, info, want_jpeg=want_jpeg)
+                self.render_worker.submit(index, t, q, truth_d, fov, info, want_jpeg=want_jpeg, log_jpeg=log_spec)
+                if log_spec is not None:
+                    self._log_pending[index] = (t, self.zoom, log_spec[:2])
                 for _, jpg in self.render_worker.poll_jpegs():
                     self._publish("frame", jpg)
+                self._log_jpegs()
                 return
             except Exception as err:  # the worker died: render here from now on
                 self._fault(t, "render worker", err)
@@ -185,9 +193,19 @@ class Frames:
             img = None
         if img is None:
             img = np.zeros((self.cfg.size[1], self.cfg.size[0], 3), np.uint8)
-        self._write_picture(img, t, info, want_jpeg)
+        self._write_picture(img, t, info, want_jpeg, log_spec)
 
-    def _camera_frame(self, t: float, index: int, request, info: dict, want_jpeg: bool) -> None:
+    def _log_jpegs(self) -> None:
+        """Hand the render worker's small JPEGs that came back to the scene, at their frame's time and zoom."""
+        if self.render_worker is None:
+            return
+        for index, jpg in self.render_worker.poll_log_jpegs():
+            pending = self._log_pending.pop(index, None)
+            if pending is not None:
+                t, zoom, size = pending
+                self.scene.image(t, jpg, zoom, size)
+
+    def _camera_frame(self, t: float, index: int, request, info: dict, want_jpeg: bool, log_spec=None) -> None:
         """A video frame from the real camera: the shot's zoom drives the eased digital crop."""
         cam = self.camera
         target = float(getattr(request, "zoom", 1.0) or 1.0)
@@ -216,22 +234,26 @@ class Frames:
         self.zoom = zoom
         self._emit("/camera/frame", {"t": t, "index": index, "zoom": round(zoom, 4), "source_t": source_t,
                                      "source_index": None if fr is None else fr.index})
-        self._write_picture(img, t, info, want_jpeg)
+        self._write_picture(img, t, info, want_jpeg, log_spec)
 
-    def _write_picture(self, img, t: float, info: dict, want_jpeg: bool) -> None:
+    def _write_picture(self, img, t: float, info: dict, want_jpeg: bool, log_spec=None) -> None:
         if self.recorder is not None:
             self.recorder.write(img, t)
             if self.overlay_recorder is not None:
                 from .video import draw_overlay
 
                 self.overlay_recorder.write(draw_overlay(img, info), t)
+        from .render import encode_jpeg
+
         if want_jpeg:  # the bare picture: the monitor page draws its own live widgets over it
             try:
-                import cv2
-
-                ok, jpg = cv2.imencode(".jpg", cv2.cvtColor(np.ascontiguousarray(img, np.uint8), cv2.COLOR_RGB2BGR),
-                                       [cv2.IMWRITE_JPEG_QUALITY, 70])
-                if ok:
-                    self._publish("frame", jpg.tobytes())
+                jpg = encode_jpeg(img)
+                if jpg is not None:
+                    self._publish("frame", jpg)
             except Exception:
                 pass
+        if log_spec is not None:  # the log's small copy (foxglove.CompressedImage)
+            try:
+                self.scene.image(t, encode_jpeg(img, size=log_spec[:2], quality=log_spec[2]), self.zoom, log_spec[:2])
+            except Exception as err:
+                self._fault(t, "foxglove image", err)

@@ -1,6 +1,8 @@
 """The session log: ``session.mcap``, JSON messages on JSON-schema channels (Foxglove opens it).
 
-Every message is a JSON object with a ``t`` field (session seconds).  The log is written
+Every message is a JSON object with a ``t`` field (session seconds).  Beside them,
+:mod:`.foxglove` writes Foxglove's well-known Protobuf schemas (``foxglove.SceneUpdate``, ...)
+through :meth:`SessionLog.write_protobuf`; :func:`read_log` reads the JSON channels only.  The log is written
 incrementally: chunks are closed and flushed to the file at least every ``flush_interval``
 seconds (of wall time and of session time), so a process killed with SIGKILL leaves a log
 that reads back up to its last second::
@@ -115,6 +117,7 @@ class SessionLog:
         self._writer = Writer(self._file, chunk_size=chunk_size, compression=compression)
         self._writer.start(profile="", library="stargazer")
         self._channels: dict[str, int] = {}
+        self._schemas: dict[str, int] = {}
         self._seq: dict[str, int] = {}
         self.flush_interval = float(flush_interval)
         self._last_wall = time.monotonic()
@@ -138,10 +141,37 @@ class SessionLog:
         if self.closed:
             return
         t = float(msg.get("t", self._last_t) or 0.0)
-        cid = self._channel(topic)
-        stamp = self._epoch_ns + int(max(t, 0.0) * 1e9)
+        self._add(topic, self._channel(topic), t, encode(msg))
+
+    def write_protobuf(self, topic: str, message, t: float) -> None:
+        """Append a Protobuf ``message`` (e.g. a ``foxglove.FrameTransforms``) at session time ``t``.
+
+        The channel's schema is the message's ``FileDescriptorSet`` (with its dependencies), as
+        Foxglove and the ``mcap`` readers expect for ``protobuf`` channels.
+        """
+        if self.closed:
+            return
+        cid = self._channels.get(topic)
+        if cid is None:
+            desc = message.DESCRIPTOR
+            sid = self._schemas.get(desc.full_name)
+            if sid is None:
+                sid = self._writer.register_schema(name=desc.full_name, encoding="protobuf",
+                                                   data=file_descriptor_set(desc).SerializeToString())
+                self._schemas[desc.full_name] = sid
+            cid = self._writer.register_channel(topic=topic, message_encoding="protobuf", schema_id=sid)
+            self._channels[topic] = cid
+            self._seq[topic] = 0
+        self._add(topic, cid, float(t), message.SerializeToString())
+
+    def stamp_ns(self, t: float) -> int:
+        """The log time (ns since the Unix epoch) of session time ``t``: what message timestamps should carry."""
+        return self._epoch_ns + int(max(t, 0.0) * 1e9)
+
+    def _add(self, topic: str, cid: int, t: float, data: bytes) -> None:
+        stamp = self.stamp_ns(t)
         self._seq[topic] += 1
-        self._writer.add_message(channel_id=cid, log_time=stamp, publish_time=stamp, data=encode(msg), sequence=self._seq[topic])
+        self._writer.add_message(channel_id=cid, log_time=stamp, publish_time=stamp, data=data, sequence=self._seq[topic])
         self.counts[topic] = self.counts.get(topic, 0) + 1
         now = time.monotonic()
         if now - self._last_wall >= self.flush_interval or t - self._last_t >= self.flush_interval:
@@ -172,6 +202,25 @@ class SessionLog:
         self.close()
 
 
+def file_descriptor_set(descriptor):
+    """The ``FileDescriptorSet`` of a Protobuf message descriptor and every file it imports."""
+    from google.protobuf.descriptor_pb2 import FileDescriptorSet
+
+    fds = FileDescriptorSet()
+    seen: set[str] = set()
+
+    def add(fd) -> None:
+        if fd.name in seen:
+            return
+        seen.add(fd.name)
+        for dep in fd.dependencies:
+            add(dep)
+        fd.CopyToProto(fds.file.add())  # dependencies first
+
+    add(descriptor.file)
+    return fds
+
+
 @dataclass(frozen=True)
 class Record:
     topic: str
@@ -194,16 +243,17 @@ class _Strict:
         return data
 
 
-def read_log(path: str | Path, topics: Iterable[str] | None = None) -> Iterator[Record]:
-    """Messages of ``path`` in file order; stops quietly where a killed writer left off."""
+def read_records(path: str | Path) -> Iterator[tuple[Any, Any, Any]]:
+    """``(channel, schema or None, message)`` MCAP records of ``path`` in file order; stops quietly
+    where a killed writer left off (the last complete chunk), whatever the channels' encodings."""
     import struct
 
     from mcap.exceptions import McapError
-    from mcap.records import Channel, Message
+    from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
 
-    wanted = set(topics) if topics is not None else None
-    channels: dict[int, str] = {}
+    channels: dict[int, Any] = {}
+    schemas: dict[int, Any] = {}
     with open(path, "rb") as f:
         reader = StreamReader(_Strict(f), validate_crcs=True)
         it = reader.records
@@ -214,17 +264,28 @@ def read_log(path: str | Path, topics: Iterable[str] | None = None) -> Iterator[
                 return
             except (McapError, struct.error, ValueError, EOFError, OSError):
                 return  # truncated or damaged tail
-            if isinstance(rec, Channel):
-                channels[rec.id] = rec.topic
+            if isinstance(rec, Schema):
+                schemas[rec.id] = rec
+            elif isinstance(rec, Channel):
+                channels[rec.id] = rec
             elif isinstance(rec, Message):
-                topic = channels.get(rec.channel_id)
-                if topic is None or (wanted is not None and topic not in wanted):
-                    continue
-                try:
-                    data = json.loads(rec.data)
-                except ValueError:
-                    continue
-                yield Record(topic, float(data.get("t", 0.0) or 0.0), data)
+                ch = channels.get(rec.channel_id)
+                if ch is not None:
+                    yield ch, schemas.get(ch.schema_id), rec
+
+
+def read_log(path: str | Path, topics: Iterable[str] | None = None) -> Iterator[Record]:
+    """JSON messages of ``path`` in file order (other encodings are skipped); tolerates a truncated file."""
+    wanted = set(topics) if topics is not None else None
+    for ch, _, rec in read_records(path):
+        if ch.message_encoding != "json" or (wanted is not None and ch.topic not in wanted):
+            continue
+        try:
+            data = json.loads(rec.data)
+        except ValueError:
+            continue
+        if isinstance(data, dict):
+            yield Record(ch.topic, float(data.get("t", 0.0) or 0.0), data)
 
 
 def read_topics(path: str | Path, topics: Iterable[str] | None = None) -> dict[str, list[dict]]:

@@ -9,8 +9,9 @@ same as rendering in-process; the queue is bounded, so a slow renderer slows the
 instead of filling memory::
 
     rw = RenderWorker(out_dir, fps=15, size=(640, 360), overlay=True)
-    rw.submit(index, t, q, truth_state, fov_deg, info, want_jpeg=False)
+    rw.submit(index, t, q, truth_state, fov_deg, info, want_jpeg=False, log_jpeg=(320, 180, 60))
     rw.poll_jpegs()        # [(index, jpeg bytes)] for the monitor
+    rw.poll_log_jpegs()    # [(index, jpeg bytes)] asked for with log_jpeg=(width, height, quality)
     rw.close()             # -> number of frames written
 """
 
@@ -23,6 +24,18 @@ import sys
 import tempfile
 from multiprocessing.connection import Client, Listener
 from pathlib import Path
+
+
+def encode_jpeg(img, size: tuple[int, int] | None = None, quality: int = 70) -> bytes | None:
+    """JPEG bytes of an RGB ``img``, first resized to ``size`` (width, height) when given; None on failure."""
+    import cv2
+    import numpy as np
+
+    img = np.ascontiguousarray(img, np.uint8)
+    if size is not None and (img.shape[1], img.shape[0]) != tuple(size):
+        img = cv2.resize(img, tuple(int(v) for v in size), interpolation=cv2.INTER_AREA)
+    ok, jpg = cv2.imencode(".jpg", cv2.cvtColor(img, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+    return jpg.tobytes() if ok else None
 
 
 def _serve(address: str, authkey: bytes) -> None:
@@ -46,8 +59,8 @@ def _serve(address: str, authkey: bytes) -> None:
             job = conn.recv()
             if job is None:
                 break
-            index, t, q, truth, fov, info, want_jpeg = job
-            jpeg = None
+            index, t, q, truth, fov, info, want_jpeg, log_jpeg = job
+            jpeg = small = None
             try:
                 backend.start(np.asarray(q, float))
                 if truth is not None:
@@ -62,12 +75,11 @@ def _serve(address: str, authkey: bytes) -> None:
             if over is not None:
                 over.write(draw_overlay(img, info), t)
             if want_jpeg:  # the bare picture: the monitor page draws its own live widgets over it
-                import cv2
-
-                ok, jpg = cv2.imencode(".jpg", cv2.cvtColor(img, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, 70])
-                jpeg = jpg.tobytes() if ok else None
+                jpeg = encode_jpeg(img)
+            if log_jpeg is not None:  # a small copy for the log's foxglove.CompressedImage channel
+                small = encode_jpeg(img, size=log_jpeg[:2], quality=log_jpeg[2])
             frames += 1
-            conn.send(("frame", index, jpeg))
+            conn.send(("frame", index, jpeg, small))
         frames = rec.frames  # with the fillers for frames the session skipped
         rec.close()
         if over is not None:
@@ -86,6 +98,7 @@ class RenderWorker:
                  start_timeout: float = 60.0):
         self.errors: list[str] = []
         self._jpegs: list[tuple[int, bytes]] = []
+        self._log_jpegs: list[tuple[int, bytes]] = []
         self.frames = 0
         self.peak_rss_mb: float | None = None
         self.depth = depth
@@ -131,6 +144,8 @@ class RenderWorker:
             self._outstanding -= 1
             if msg[2] is not None:
                 self._jpegs.append((msg[1], msg[2]))
+            if len(msg) > 3 and msg[3] is not None:
+                self._log_jpegs.append((msg[1], msg[3]))
         elif msg[0] == "error":
             self.errors.append(msg[1])
         elif msg[0] == "done":
@@ -138,30 +153,39 @@ class RenderWorker:
             self.peak_rss_mb = msg[2] if len(msg) > 2 else None
             self._done = True
 
+    def _drain(self) -> None:
+        """Handle every answer already waiting (none once the worker is closed)."""
+        while not self._conn.closed and self._conn.poll(0):
+            self._handle(self._recv(0))
+
     def submit(self, index: int, t: float, q, truth: dict | None, fov_deg: float, info: dict,
-               want_jpeg: bool = False) -> None:
+               want_jpeg: bool = False, log_jpeg: tuple[int, int, int] | None = None) -> None:
         if self.proc.poll() is not None:
             raise RuntimeError("render worker died")
-        while self._conn.poll(0):
-            self._handle(self._recv(0))
+        self._drain()
         while self._outstanding >= self.depth:  # bounded: a slow renderer slows the session
             msg = self._recv(30.0)
             if msg is None:
                 raise RuntimeError("render worker stopped answering")
             self._handle(msg)
-        self._conn.send((index, t, [float(x) for x in q], truth, float(fov_deg), dict(info), bool(want_jpeg)))
+        self._conn.send((index, t, [float(x) for x in q], truth, float(fov_deg), dict(info), bool(want_jpeg),
+                         None if log_jpeg is None else tuple(int(v) for v in log_jpeg)))
         self._outstanding += 1
 
     def busy(self) -> bool:
         """True while as many frames as the queue holds are still being rendered (a submit would wait)."""
-        while self._conn.poll(0):
-            self._handle(self._recv(0))
+        self._drain()
         return self._outstanding >= self.depth
 
     def poll_jpegs(self) -> list[tuple[int, bytes]]:
-        while self._conn.poll(0):
-            self._handle(self._recv(0))
+        self._drain()
         out, self._jpegs = self._jpegs, []
+        return out
+
+    def poll_log_jpegs(self) -> list[tuple[int, bytes]]:
+        """The small JPEGs asked for with ``submit(..., log_jpeg=...)`` that came back since the last call."""
+        self._drain()
+        out, self._log_jpegs = self._log_jpegs, []
         return out
 
     def close(self, timeout: float = 600.0) -> int:
