@@ -87,6 +87,22 @@ def test_end_to_end_take_writes_every_output(tmp_path):
         assert abs(info["frames"] - frames) <= 1 and (info["width"], info["height"]) == (320, 180)
     assert abs(len(rec["/camera/frame"]) - frames) <= 1 and m["video_frames"] == len(rec["/camera/frame"])
 
+    # the foxglove.* channels: the render worker's small JPEGs (every frame at 5 fps), /tf at 30 Hz, the log lines
+    import cv2
+
+    from stargazer.session.outputs.foxglove import read_foxglove
+
+    fox: dict[str, list] = {}
+    for topic, _, msg in read_foxglove(out / "session.mcap"):
+        fox.setdefault(topic, []).append(msg)
+    assert abs(len(fox["/camera/image"]) - frames) <= 1 and len(fox["/camera/calibration"]) == len(fox["/camera/image"])
+    img = cv2.imdecode(np.frombuffer(fox["/camera/image"][-1].data, np.uint8), cv2.IMREAD_COLOR)
+    assert img.shape == (180, 320, 3) and img.std() > 5  # a picture, not a black frame
+    assert len(fox["/tf"]) == pytest.approx(duration * 30, abs=2)
+    lines = [m.message for m in fox["/session/log"]]
+    assert sum(x.startswith("shot ") for x in lines) == len(rec["/director/shot"]) and lines[-1].startswith("end:")
+    assert len(fox["/scene/instructor/truth"]) == pytest.approx(frames, abs=1)  # the true skeleton of each frame
+
 
 def test_replay_reproduces_the_decisions(tmp_path, capsys):
     a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
@@ -104,6 +120,11 @@ def test_replay_reproduces_the_decisions(tmp_path, capsys):
     qb = np.array([r for d in rb["/robot/command"] for r in d["q"]])
     assert np.array_equal(qa, qb)  # and the same camera motion, sample for sample
     assert rb["/session/meta"][0]["source"].startswith("log:")
+    # the recorded foxglove.* channels did not get in the way, and the replay writes its own
+    from stargazer.session.outputs.foxglove import read_foxglove
+
+    for d in (a, b):
+        assert {"/tf", "/scene/camera", "/session/log"} <= {topic for topic, _, _ in read_foxglove(d / "session.mcap")}
 
 
 def test_sigkill_leaves_a_log_readable_to_its_last_second(tmp_path):
@@ -144,6 +165,11 @@ def test_sigkill_leaves_a_log_readable_to_its_last_second(tmp_path):
         last = max(r.t for r in recs if r.topic == topic)
         assert last >= t_seen - 1.0, (topic, last, t_seen)
     assert not any(r.topic == "/session/event" and r.data["kind"] == "end" for r in recs)
+    from stargazer.session.outputs.foxglove import read_foxglove
+
+    epoch = min(stamp for _, stamp, _ in read_foxglove(out / "session.mcap", ["/tf"]))
+    last_tf = max(stamp for _, stamp, _ in read_foxglove(out / "session.mcap", ["/tf"]))
+    assert (last_tf - epoch) / 1e9 >= t_seen - 1.0  # the scene survives the kill as far as the JSON channels
     assert not (out / "metrics.json").exists()
 
 
@@ -173,6 +199,10 @@ def test_a_live_take_drops_pictures_not_control_ticks_when_rendering_is_slow(tmp
     assert m["video_frames_dropped"] > 0 and m["live"]["video_frames_dropped"] == m["video_frames_dropped"]
     # every slot of the video is there: rendered, or the previous picture repeated for a dropped one
     assert m["video_frames"] == pytest.approx(4.0 * 15.0, abs=2)
+    from stargazer.session.outputs.foxglove import read_foxglove
+
+    images = list(read_foxglove(tmp_path / "session.mcap", ["/camera/image"]))  # rendered in-process here
+    assert 0 < len(images) <= 4.0 * 5 + 1
     # the control loop kept its ticks: every planner tick ran, and every 1 kHz command was sent
     rec = read_topics(tmp_path / "session.mcap", ["/planner", "/robot/command"])
     assert len(rec["/planner"]) == 40

@@ -149,6 +149,15 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, tree_default: str 
     parser.add_argument("--watchdog", type=_positive, default=0.5, metavar="S",
                         help="stop the arm when cues, director or planner stall this long (default 0.5 s)")
     parser.add_argument("--timeline", action=argparse.BooleanOptionalAction, default=True, help="draw timeline.png")
+    parser.add_argument("--foxglove", action=argparse.BooleanOptionalAction, default=True,
+                        help="write the foxglove.* channels in session.mcap: the take opens in Foxglove as a 3D scene "
+                             "(default on)")
+    parser.add_argument("--log-images", type=float, default=5.0, metavar="FPS",
+                        help="robot camera frames kept in session.mcap for Foxglove, per second, 320 px wide "
+                             "(default 5; 0 = none)")
+    parser.add_argument("--sensing-camera", metavar="FILE",
+                        help="a calibration file with the sensing camera's pose (stargazer calibrate extrinsics), "
+                             "drawn as a frame in Foxglove")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -180,6 +189,15 @@ def config_from_args(args, **overrides):
         timeline=bool(args.timeline), progress=not args.quiet, monitor_port=args.monitor,
         detectors=getattr(args, "detectors", None), **franka_settings(args),
     )
+    from .outputs.foxglove import FoxgloveOptions
+
+    cfg.foxglove = FoxgloveOptions(enabled=bool(getattr(args, "foxglove", True)),
+                                   image_fps=max(0.0, float(getattr(args, "log_images", 5.0))))
+    cfg.sensing_camera = getattr(args, "sensing_camera", None)
+    if cfg.sensing_camera is not None:  # a located error now, not in the middle of the take
+        from ..sensing.calibration import load_camera_model
+
+        load_camera_model(cfg.sensing_camera)
     if cfg.detectors is not None:  # check it now: a bad file is a located error before anything starts
         from ..cues.params import DetectorParams
 

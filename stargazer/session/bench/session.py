@@ -5,6 +5,9 @@ Every take is a fresh ``stargazer run`` process (so peak memory is the take's ow
 
 * **speed**: the longest bundled scenario without video and with 640x360 video at ``--fps``
   (targets: >= 5x and >= 1x real time, peak RSS <= 1.5 GB, render worker included);
+* **log size**: ``session.mcap`` in MB per minute of session, with the ``foxglove.*`` channels
+  (ours) and without them (``--no-foxglove``, the JSON channels only), without and with video
+  (budget: the video take's log <= ``log_mb_per_min`` with the Foxglove scene and 5 small JPEGs a second);
 * **scores**: every bundled scenario with our planner and with the paper's baseline planner
   (``stargazer/planner/baseline.py``) in the same take otherwise (targets, ours: agreement
   >= 0.9, zero limit violations, zero recoveries, action-shot framing error median <= 3 %).
@@ -26,7 +29,8 @@ import tempfile
 import time
 from pathlib import Path
 
-TARGETS = {"rtf_no_video": 5.0, "rtf_video": 1.0, "rss_mb": 1536.0, "agreement": 0.9, "action_fe_p50": 0.03}
+TARGETS = {"rtf_no_video": 5.0, "rtf_video": 1.0, "rss_mb": 1536.0, "agreement": 0.9, "action_fe_p50": 0.03,
+           "log_mb_per_min": 15.0}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -35,15 +39,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fps", type=float, default=15.0, help="video frame rate of the video take (default 15)")
     parser.add_argument("--no-video-run", action="store_true", help="skip the take with video")
     parser.add_argument("--no-baseline", action="store_true", help="skip the baseline planner's takes")
+    parser.add_argument("--no-log-baseline", action="store_true",
+                        help="skip the takes without the foxglove.* channels (the log-size baseline)")
     parser.add_argument("--tree", default="trees/stargazer.yaml")
     parser.add_argument("--keep", metavar="DIR", help="keep the takes' outputs under DIR")
 
 
 def take(scenario: str, out: Path, planner: str = "mpc", video: bool = False, fps: float = 15.0,
-         duration: float | None = None, tree: str = "trees/stargazer.yaml") -> dict:
-    """Run one take in a fresh process; its metrics.json plus the process's wall time."""
+         duration: float | None = None, tree: str = "trees/stargazer.yaml", foxglove: bool = True) -> dict:
+    """Run one take in a fresh process; its metrics.json plus the process's wall time and log size."""
     cmd = [sys.executable, "-m", "stargazer", "run", "--scenario", scenario, "--out", str(out), "--planner", planner,
-           "--fast", "--quiet", "--no-timeline", "--tree", tree]
+           "--fast", "--quiet", "--no-timeline", "--tree", tree, "--foxglove" if foxglove else "--no-foxglove"]
     cmd += ["--video", "--fps", str(fps), "--size", "640x360"] if video else ["--no-video"]
     if duration:
         cmd += ["--duration", str(duration)]
@@ -56,6 +62,10 @@ def take(scenario: str, out: Path, planner: str = "mpc", video: bool = False, fp
         return {"error": f"exit {proc.returncode}: {tail}", "scenario": scenario, "planner": planner}
     m = json.loads(mpath.read_text())
     m["process_wall_s"] = round(wall, 2)
+    log = out / "session.mcap"
+    if log.exists() and m.get("duration_s"):
+        m["log_mb"] = round(log.stat().st_size / 1e6, 3)
+        m["log_mb_per_min"] = round(m["log_mb"] / (m["duration_s"] / 60.0), 3)
     return m
 
 
@@ -87,7 +97,9 @@ def run(args) -> int:
           flush=True)
 
     results: dict[str, dict] = {}
-    n_total = len(names) * len(planners) + (0 if args.no_video_run else 1)
+    log_base = not getattr(args, "no_log_baseline", False)
+    n_total = len(names) * len(planners) + (0 if args.no_video_run else 1) \
+        + (0 if not log_base else 1 if args.no_video_run else 2)
     k = 0
     for name in [longest] + [n for n in names if n != longest]:
         for planner in planners:
@@ -99,6 +111,13 @@ def run(args) -> int:
         print(f"  [{k}/{n_total}] {longest} / mpc with 640x360 video at {args.fps:g} fps ...", file=sys.stderr, flush=True)
         results["video"] = take(longest, root / f"{longest}-video", "mpc", video=True, fps=args.fps,
                                 duration=quick, tree=args.tree)
+    if log_base:
+        for key, video in (("log_base", False), ("log_base_video", True))[: 1 if args.no_video_run else 2]:
+            k += 1
+            print(f"  [{k}/{n_total}] {longest} / mpc without the foxglove.* channels"
+                  f"{' with video' if video else ''} ...", file=sys.stderr, flush=True)
+            results[key] = take(longest, root / f"{longest}-{key}", "mpc", video=video, fps=args.fps,
+                                duration=quick, tree=args.tree, foxglove=False)
 
     # ---- speed table
     print("\nSpeed and memory (fresh process per take, --fast)")
@@ -115,6 +134,22 @@ def run(args) -> int:
             continue
         print(f"{label:34s}{m['duration_s']:>10.1f}{m['wall_s']:>8.1f}{m['realtime_factor']:>8.2f}"
               f"{'>= ' + format(target, 'g') if target else '':>8s}{_rss(m):>13.0f}")
+
+    # ---- log size
+    print(f"\nLog size (session.mcap, MB per minute of session): ours with the foxglove.* channels | "
+          f"baseline without them (JSON channels only)")
+    head = f"{'take':34s}{'ours':>10s}{'baseline':>10s}{'ratio':>8s}{'budget':>9s}"
+    print(head + "\n" + "-" * len(head))
+    log_rows = [(f"{longest}, no video", results.get(f"{longest}/mpc"), results.get("log_base"), None)]
+    if "video" in results:
+        log_rows.append((f"{longest}, video {args.fps:g} fps", results["video"], results.get("log_base_video"),
+                         TARGETS["log_mb_per_min"]))
+    for label, m, b, budget in log_rows:
+        mo = (m or {}).get("log_mb_per_min")
+        mb = (b or {}).get("log_mb_per_min")
+        ratio = f"{mo / mb:.2f}x" if mo and mb else "n/a"
+        print(f"{label:34s}{_f(mo, '{:.2f}'):>10s}{_f(mb, '{:.2f}'):>10s}{ratio:>8s}"
+              f"{'<= ' + format(budget, 'g') if budget else '':>9s}")
 
     # ---- score table
     print("\nScores per scenario (ours | baseline); action fe = framing error of the action shot against the "
@@ -156,6 +191,9 @@ def run(args) -> int:
                        f"{v['realtime_factor']:.2f}x"))
         checks.append(("peak RSS <= 1.5 GB (video take, main + render worker)", _rss(v) <= TARGETS["rss_mb"],
                        f"{_rss(v):.0f} MB"))
+        if v.get("log_mb_per_min") is not None:
+            checks.append((f"video take's log <= {TARGETS['log_mb_per_min']:g} MB per minute (with the Foxglove scene)",
+                           v["log_mb_per_min"] <= TARGETS["log_mb_per_min"], f"{v['log_mb_per_min']:.2f} MB/min"))
     ours = [results.get(f"{n}/mpc") for n in names]
     ours = [x for x in ours if x and "error" not in x]
     if ours:
