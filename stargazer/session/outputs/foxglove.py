@@ -214,54 +214,71 @@ class FoxgloveScene:
                    props=props if isinstance(props, Mapping) else None, sensing_camera=T, faults=faults)
 
     # ------------------------------------------------------------------ building blocks
-    def _stamp(self, t: float):
+    # (fields are set in place: building nested messages and copying them in costs several times more)
+    def _stamp_into(self, ts, t: float) -> None:
         ns = self.log.stamp_ns(t)
+        ts.seconds, ts.nanos = ns // 1_000_000_000, ns % 1_000_000_000
+
+    def _stamp(self, t: float):
         from google.protobuf.timestamp_pb2 import Timestamp
 
-        return Timestamp(seconds=ns // 1_000_000_000, nanos=ns % 1_000_000_000)
+        ts = Timestamp()
+        self._stamp_into(ts, t)
+        return ts
 
-    def _pose(self, p=(0.0, 0.0, 0.0), q=(0.0, 0.0, 0.0, 1.0)):
-        pb = self._pb
-        return pb.Pose(position=pb.Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
-                           orientation=pb.Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])))
+    @staticmethod
+    def _set(msg, p=(0.0, 0.0, 0.0), q=None, rgba=None) -> None:
+        """``msg.pose`` at ``p`` (orientation ``q`` as x, y, z, w; identity if None), ``msg.color`` = ``rgba``."""
+        pose = msg.pose
+        pos = pose.position
+        pos.x, pos.y, pos.z = float(p[0]), float(p[1]), float(p[2])
+        o = pose.orientation
+        if q is None:
+            o.w = 1.0
+        else:
+            o.x, o.y, o.z, o.w = float(q[0]), float(q[1]), float(q[2]), float(q[3])
+        if rgba is not None:
+            c = msg.color
+            c.r, c.g, c.b, c.a = float(rgba[0]), float(rgba[1]), float(rgba[2]), float(rgba[3])
 
-    def _color(self, rgba):
-        return self._pb.Color(r=float(rgba[0]), g=float(rgba[1]), b=float(rgba[2]), a=float(rgba[3]))
-
-    def _point(self, p):
-        return self._pb.Point3(x=float(p[0]), y=float(p[1]), z=float(p[2]))
-
-    def _entity(self, t: float, eid: str, frame: str = BASE, lifetime: float | None = None, locked: bool = False):
-        from google.protobuf.duration_pb2 import Duration
-
-        e = self._pb.SceneEntity(timestamp=self._stamp(t), frame_id=frame, id=eid, frame_locked=locked)
+    def _entity(self, up, t: float, eid: str, frame: str = BASE, lifetime: float | None = None, locked: bool = False):
+        e = up.entities.add(frame_id=frame, id=eid, frame_locked=locked)
+        self._stamp_into(e.timestamp, t)
         if lifetime:
-            e.lifetime.CopyFrom(Duration(seconds=int(lifetime), nanos=int(round((lifetime % 1) * 1e9))))
+            e.lifetime.seconds, e.lifetime.nanos = int(lifetime), int(round((lifetime % 1) * 1e9))
         return e
 
     def _sphere(self, e, center, diameter: float, rgba) -> None:
-        e.spheres.add(pose=self._pose(center), size=self._pb.Vector3(x=diameter, y=diameter, z=diameter),
-                      color=self._color(rgba))
+        m = e.spheres.add()
+        self._set(m, center, rgba=rgba)
+        m.size.x = m.size.y = m.size.z = float(diameter)
 
-    def _cube(self, e, center, size, rgba, q=(0.0, 0.0, 0.0, 1.0)) -> None:
-        e.cubes.add(pose=self._pose(center, q), size=self._pb.Vector3(x=size[0], y=size[1], z=size[2]),
-                    color=self._color(rgba))
+    def _cube(self, e, center, size, rgba, q=None) -> None:
+        m = e.cubes.add()
+        self._set(m, center, q, rgba)
+        m.size.x, m.size.y, m.size.z = float(size[0]), float(size[1]), float(size[2])
 
-    def _cylinder(self, e, center, diameter: float, height: float, rgba, q=(0.0, 0.0, 0.0, 1.0)) -> None:
-        e.cylinders.add(pose=self._pose(center, q), size=self._pb.Vector3(x=diameter, y=diameter, z=height),
-                        bottom_scale=1.0, top_scale=1.0, color=self._color(rgba))
+    def _cylinder(self, e, center, diameter: float, height: float, rgba, q=None) -> None:
+        m = e.cylinders.add(bottom_scale=1.0, top_scale=1.0)
+        self._set(m, center, q, rgba)
+        m.size.x = m.size.y = float(diameter)
+        m.size.z = float(height)
 
     def _lines(self, e, kind: str, points, thickness: float, rgba, indices=()) -> None:
-        L = self._pb.LinePrimitive
-        e.lines.add(type=getattr(L, kind), pose=self._pose(), thickness=thickness, scale_invariant=False,
-                    points=[self._point(p) for p in points], color=self._color(rgba), indices=list(indices))
+        m = e.lines.add(type=getattr(self._pb.LinePrimitive, kind), thickness=thickness, scale_invariant=False)
+        self._set(m, rgba=rgba)
+        add = m.points.add
+        for p in np.asarray(points, float).tolist():
+            add(x=p[0], y=p[1], z=p[2])
+        if len(indices):
+            m.indices.extend(indices)
 
     def _text(self, e, at, text: str, size: float = 12.0, rgba=(1, 1, 1, 1)) -> None:
-        e.texts.add(pose=self._pose(at), billboard=True, font_size=size, scale_invariant=True, color=self._color(rgba),
-                    text=text)
+        m = e.texts.add(billboard=True, font_size=size, scale_invariant=True, text=text)
+        self._set(m, at, rgba=rgba)
 
-    def _update(self, topic: str, t: float, entities) -> None:
-        self.log.write_protobuf(topic, self._pb.SceneUpdate(entities=list(entities)), t)
+    def _update(self):
+        return self._pb.SceneUpdate()
 
     # ------------------------------------------------------------------ transforms
     def transforms(self, t: float, q) -> Any:
@@ -271,15 +288,17 @@ class FoxgloveScene:
         kin = self.kin
         pin.framesForwardKinematics(kin.model, kin.data, np.asarray(q, float))
         oMf = kin.data.oMf
-        FT = self._pb.FrameTransform
-        stamp = self._stamp(t)
+        ns = self.log.stamp_ns(t)
+        sec, nsec = ns // 1_000_000_000, ns % 1_000_000_000
         out = self._pb.FrameTransforms()
 
         def add(parent: str, child: str, M) -> None:
             p, r = M.translation, _quat(M.rotation)
-            out.transforms.append(FT(timestamp=stamp, parent_frame_id=parent, child_frame_id=child,
-                                     translation=self._pb.Vector3(x=p[0], y=p[1], z=p[2]),
-                                     rotation=self._pb.Quaternion(x=r[0], y=r[1], z=r[2], w=r[3])))
+            tf = out.transforms.add(parent_frame_id=parent, child_frame_id=child)
+            tf.timestamp.seconds, tf.timestamp.nanos = sec, nsec
+            tr, ro = tf.translation, tf.rotation
+            tr.x, tr.y, tr.z = float(p[0]), float(p[1]), float(p[2])
+            ro.x, ro.y, ro.z, ro.w = r
 
         for (name, parent), fid, pid in zip(LINKS, self._frame_ids, self._parent_ids):
             add(parent, name, oMf[fid] if pid is None else oMf[pid].actInv(oMf[fid]))
@@ -303,7 +322,8 @@ class FoxgloveScene:
         from ...robot import scene
 
         wood, leg = (0.78, 0.68, 0.55, 1.0), (0.35, 0.3, 0.25, 1.0)
-        table = self._entity(t, "workbench")
+        up = self._update()
+        table = self._entity(up, t, "workbench")
         tb = scene.TABLE
         hx, hy = tb.size[0] / 2, tb.size[1] / 2
         top = float(tb.center[2])
@@ -314,22 +334,22 @@ class FoxgloveScene:
                                    top - tb.thickness - tb.leg_height / 2), (0.05, 0.05, tb.leg_height), leg)
         floor_z = top - tb.thickness - tb.leg_height
         self._cylinder(table, (0.0, 0.0, floor_z / 2), 0.24, -floor_z, (0.2, 0.2, 0.22, 1.0))  # the robot's stand
-        props = self._entity(t, "props")
+        props = self._entity(up, t, "props")
         for name, prop in scene.PROPS.items():
             if prop.shape == "box":
                 self._cube(props, prop.center, [2 * s for s in prop.size], prop.rgba)
             else:
                 self._cylinder(props, prop.center, 2 * prop.size[0], 2 * prop.size[1], prop.rgba)
             self._text(props, prop.top + np.array([0.0, 0.0, 0.03]), name, 11.0)
-        points = self._entity(t, "scenario_points")
+        points = self._entity(up, t, "scenario_points")
         for name, p in self.props.items():
             if p.shape == (3,) and np.all(np.isfinite(p)):
                 self._sphere(points, p, 0.02, (1.0, 0.6, 0.1, 0.9))
                 self._text(points, p + np.array([0.0, 0.0, 0.04]), name, 10.0, (1.0, 0.8, 0.5, 1.0))
-        self._update("/scene/workcell", t, [table, props, points])
-        self._update("/scene/robot", t, self._robot_shapes(t))
+        self.log.write_protobuf("/scene/workcell", up, t)
+        self.log.write_protobuf("/scene/robot", self._robot_shapes(t), t)
 
-    def _robot_shapes(self, t: float) -> list:
+    def _robot_shapes(self, t: float):
         """One entity per link, locked to its frame: a sphere at the joint, a cylinder to the next joint."""
         import pinocchio as pin
 
@@ -337,22 +357,20 @@ class FoxgloveScene:
         pin.framesForwardKinematics(kin.model, kin.data, np.zeros(kin.nq))
         oMf = kin.data.oMf
         white, grey = (0.92, 0.92, 0.94, 1.0), (0.3, 0.3, 0.33, 1.0)
-        out = []
+        up = self._update()
         names = [n for n, _ in LINKS]
         for i, (name, _) in enumerate(LINKS[:-1]):
-            e = self._entity(t, f"robot/{name}", frame=name, locked=True)
+            e = self._entity(up, t, f"robot/{name}", frame=name, locked=True)
             self._sphere(e, (0, 0, 0), 0.11 if i < 8 else 0.08, grey if i % 2 else white)
             if i + 1 < len(names) - 1:  # the segment to the next link's origin, fixed in this link's frame
                 v = oMf[self._frame_ids[i]].actInv(oMf[self._frame_ids[i + 1]]).translation
                 n = float(np.linalg.norm(v))
                 if n > 1e-3:
                     self._cylinder(e, v / 2, 0.09, n, white, _z_to(v))
-            out.append(e)
-        cam = self._entity(t, "robot/camera", frame=CAMERA, locked=True)  # the phone, landscape
+        cam = self._entity(up, t, "robot/camera", frame=CAMERA, locked=True)  # the phone, landscape
         self._cube(cam, (0.0, 0.0, -0.006), (0.15, 0.072, 0.008), (0.1, 0.1, 0.12, 1.0))
         self._sphere(cam, (0.0, 0.0, 0.0), 0.012, (0.2, 0.6, 1.0, 1.0))
-        out.append(cam)
-        return out
+        return up
 
     # ------------------------------------------------------------------ what the session logs
     @_guarded
@@ -400,7 +418,8 @@ class FoxgloveScene:
             if p.shape == (3,) and np.all(np.isfinite(p)):
                 pts[k] = p
         rgba = (0.2, 0.85, 0.3, 0.8) if truth else (0.2, 0.55, 1.0, 1.0)
-        e = self._entity(t, "instructor/truth" if truth else "instructor", lifetime=0.5)
+        up = self._update()
+        e = self._entity(up, t, "instructor/truth" if truth else "instructor", lifetime=0.5)
         names = list(pts)
         index = {k: i for i, k in enumerate(names)}
         pairs = [i for a, b in bones if a in index and b in index for i in (index[a], index[b])]
@@ -409,7 +428,7 @@ class FoxgloveScene:
         if "head" in pts:
             self._sphere(e, pts["head"], 2 * scene.HEAD_RADIUS * (0.9 if truth else 1.0),
                          (rgba[0], rgba[1], rgba[2], 0.35 if truth else 0.6))
-        self._update("/scene/instructor/truth" if truth else "/scene/instructor", t, [e])
+        self.log.write_protobuf("/scene/instructor/truth" if truth else "/scene/instructor", up, t)
 
     @_guarded
     def plan(self, t: float, request, result, q, keepout=None) -> None:
@@ -417,12 +436,13 @@ class FoxgloveScene:
         from ...planner.request import fov_at
 
         life = 0.5
-        ko = self._entity(t, "keepout", lifetime=life)
+        up = self._update()
+        ko = self._entity(up, t, "keepout", lifetime=life)
         if keepout is not None:
             for name, c, r in list(keepout.spheres) + list(keepout.extra):
                 self._sphere(ko, c, 2 * r, (1.0, 0.15, 0.1, 0.25))
                 self._text(ko, np.asarray(c) + np.array([0.0, 0.0, r + 0.02]), name, 10.0, (1.0, 0.5, 0.4, 1.0))
-        self._update("/scene/keepout", t, [ko])
+        self.log.write_protobuf("/scene/keepout", up, t)
 
         zoom = self.zoom if self.zoom is not None else float(getattr(request, "zoom", 1.0) or 1.0)
         aspect = float(getattr(request, "aspect", None) or self.size[0] / self.size[1])
@@ -430,7 +450,7 @@ class FoxgloveScene:
         ty = tx / aspect
         T = self.kin.camera_pose(q)
         depth = 0.5
-        entities = []
+        up = self._update()
         if request is not None:
             s = np.asarray(request.subject, float)
             pc = T[:3, :3].T @ (s - T[:3, 3])
@@ -438,34 +458,44 @@ class FoxgloveScene:
                 depth = float(pc[2])
             u, v = request.image_target
             target = np.array([(2 * u - 1) * tx, (2 * v - 1) * ty, 1.0]) * depth
-            tgt = self._entity(t, "framing_target", frame=CAMERA, lifetime=life, locked=True)
+            tgt = self._entity(up, t, "framing_target", frame=CAMERA, lifetime=life, locked=True)
             self._lines(tgt, "LINE_STRIP", [(0, 0, 0), target], 0.006, (0.1, 1.0, 0.4, 1.0))
             self._sphere(tgt, target, 0.03, (0.1, 1.0, 0.4, 0.9))
-            subj = self._entity(t, "subject", lifetime=life)
+            subj = self._entity(up, t, "subject", lifetime=life)
             self._sphere(subj, s, 0.03, (1.0, 0.9, 0.1, 1.0))
             self._sphere(subj, s, float(request.subject_size), (1.0, 0.9, 0.1, 0.15))
             self._lines(subj, "LINE_STRIP", [T[:3, 3], s], 0.004, (1.0, 0.9, 0.1, 0.8))
             self._text(subj, s + np.array([0.0, 0.0, 0.05 + request.subject_size / 2]),
                        f"{request.shot} ({request.movement})", 12.0, (1.0, 0.95, 0.5, 1.0))
-            entities += [tgt, subj]
-        fr = self._entity(t, "frustum", frame=CAMERA, lifetime=life, locked=True)
+        fr = self._entity(up, t, "frustum", frame=CAMERA, lifetime=life, locked=True)
         corners = [(sx * tx * depth, sy * ty * depth, depth) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
         self._lines(fr, "LINE_LIST", [(0, 0, 0), *corners], 0.004, (0.3, 0.7, 1.0, 1.0),
                     [0, 1, 0, 2, 0, 3, 0, 4, 1, 2, 2, 3, 3, 4, 4, 1])
         self._text(fr, (0.0, -ty * depth - 0.03, depth), f"zoom {zoom:.2f}x, fov {math.degrees(fov_at(zoom)):.0f} deg",
                    10.0, (0.6, 0.85, 1.0, 1.0))
-        entities.append(fr)
-        self._update("/scene/camera", t, entities)
+        self.log.write_protobuf("/scene/camera", up, t)
 
-        path = self._entity(t, "horizon", lifetime=life)
+        up = self._update()
+        path = self._entity(up, t, "horizon", lifetime=life)
         traj = None if result is None else getattr(result, "trajectory", None)
         if traj is not None and len(traj) > 1 and np.all(np.isfinite(traj)):
-            poses = [self.kin.camera_pose(row) for row in np.asarray(traj, float)]
-            pos = [P[:3, 3] for P in poses]
+            pos, axis = self._camera_path(np.asarray(traj, float))
             self._lines(path, "LINE_STRIP", pos, 0.006, (1.0, 0.4, 0.9, 1.0))
-            ticks = [p for P in poses for p in (P[:3, 3], P[:3, 3] + 0.04 * P[:3, 2])]  # optical axis at each step
+            ticks = np.stack([pos, pos + 0.04 * axis], axis=1).reshape(-1, 3)  # the optical axis at each step
             self._lines(path, "LINE_LIST", ticks, 0.003, (1.0, 0.6, 0.95, 0.8))
-        self._update("/scene/plan", t, [path])
+        self.log.write_protobuf("/scene/plan", up, t)
+
+    def _camera_path(self, traj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Camera positions and optical axes along a joint trajectory (FK of the camera frame only)."""
+        import pinocchio as pin
+
+        kin = self.kin
+        pos, axis = np.empty((len(traj), 3)), np.empty((len(traj), 3))
+        for i, q in enumerate(traj):
+            pin.forwardKinematics(kin.model, kin.data, q)
+            M = pin.updateFramePlacement(kin.model, kin.data, kin.camera_frame)
+            pos[i], axis[i] = M.translation, M.rotation[:, 2]
+        return pos, axis
 
     # ------------------------------------------------------------------ pictures
     def image_spec(self, index: int, fps: float) -> tuple[int, int, int] | None:
