@@ -182,3 +182,9 @@ def test_robot_node_stops_when_its_director_peer_disconnects_and_resumes_when_it
     for q in Q:
         mon.observe(q)
     assert len(Q) > 3000 and sum(mon.counts.values()) == 0
+    # and the arm's link frames for Foxglove (foxglove.FrameTransforms, at most 30 Hz of robot time)
+    from stargazer.session.outputs.foxglove import CAMERA, read_foxglove
+
+    tf = [m for _, _, m in read_foxglove(tmp_path / "robot" / "robot.mcap", ["/tf"])]
+    assert len(Q) / 1000 * 30 * 0.5 < len(tf) <= len(Q) / 1000 * 30 + 2
+    assert {"panda_link1", "panda_link8", CAMERA} <= {x.child_frame_id for x in tf[-1].transforms}

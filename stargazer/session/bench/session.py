@@ -138,7 +138,7 @@ def run(args) -> int:
     # ---- log size
     print(f"\nLog size (session.mcap, MB per minute of session): ours with the foxglove.* channels | "
           f"baseline without them (JSON channels only)")
-    head = f"{'take':34s}{'ours':>10s}{'baseline':>10s}{'ratio':>8s}{'budget':>9s}"
+    head = f"{'take':34s}{'ours':>10s}{'baseline':>10s}{'ratio':>8s}{'budget':>9s}{'x real ours | baseline':>24s}"
     print(head + "\n" + "-" * len(head))
     log_rows = [(f"{longest}, no video", results.get(f"{longest}/mpc"), results.get("log_base"), None)]
     if "video" in results:
@@ -148,8 +148,9 @@ def run(args) -> int:
         mo = (m or {}).get("log_mb_per_min")
         mb = (b or {}).get("log_mb_per_min")
         ratio = f"{mo / mb:.2f}x" if mo and mb else "n/a"
+        rtf = f"{_f((m or {}).get('realtime_factor'), '{:.2f}')} | {_f((b or {}).get('realtime_factor'), '{:.2f}')}"
         print(f"{label:34s}{_f(mo, '{:.2f}'):>10s}{_f(mb, '{:.2f}'):>10s}{ratio:>8s}"
-              f"{'<= ' + format(budget, 'g') if budget else '':>9s}")
+              f"{'<= ' + format(budget, 'g') if budget else '':>9s}{rtf:>24s}")
 
     # ---- score table
     print("\nScores per scenario (ours | baseline); action fe = framing error of the action shot against the "

@@ -72,6 +72,7 @@ class RobotNode:
         self.heartbeat = Heartbeat(bus, "robot", extra=lambda: {"session_t": self.t, "stopped": self._stopped_flag()})
         self.stream = None
         self.log = None
+        self.scene = None
         bus.subscribe("plan", self._on_plan)
         bus.subscribe("cues", self._on_cues)
 
@@ -159,6 +160,10 @@ class RobotNode:
             self.log = SessionLog(self.out / "robot.mcap")
             self.log.write("/session/meta", {"t": 0.0, "node": "robot", "backend": self.backend.name,
                                              "started": _now()})
+            from ..outputs.foxglove import FoxgloveScene
+
+            # the arm in Foxglove: /tf at 30 Hz (pinocchio FK) and the workcell, beside the JSON channels
+            self.scene = FoxgloveScene(self.log, self.kin, faults=self._fault)
         self.backend.start(self.q0)
         watchdog = Watchdog(timeouts={"plan": cfg.plan_timeout}, resume_after=cfg.resume_after)
         stream = self.stream = GuardedStream(self.backend, self.kin, self.q0, dt=DT, keepout=self.keepout,
@@ -235,6 +240,7 @@ class RobotNode:
             pass
         if self.log is not None:
             self.log.write("/robot/state", msg)
+            self.scene.robot(self.t, q)
 
     def summary(self) -> dict:
         def pct(xs, p):
