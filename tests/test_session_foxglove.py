@@ -247,3 +247,37 @@ def test_the_shipped_layout_names_only_what_a_take_writes():
             assert fields[0] in schema["properties"], path["value"]
         if "topicToRender" in cfg:
             assert TOPICS[cfg["topicToRender"]] == "foxglove.Log"
+
+
+def test_sensing_camera_flag_puts_its_calibrated_pose_on_tf(tmp_path):
+    """``--sensing-camera FILE``: the pose from ``stargazer calibrate extrinsics`` is a /tf frame; a file without one
+    is a one-line located error before the take starts."""
+    import argparse
+
+    from stargazer.errors import UserError
+    from stargazer.sensing.calibration import save_calibration
+    from stargazer.session.cli_run import add_arguments, config_from_args
+
+    T = np.eye(4)
+    T[:3, 3] = [2.1, -0.4, 1.3]
+    K = np.array([[600.0, 0, 320], [0, 600.0, 240], [0, 0, 1]])
+    good, bare = tmp_path / "sensing.yaml", tmp_path / "intrinsics.yaml"
+    save_calibration(good, K, np.zeros(5), (640, 480), T)
+    save_calibration(bare, K, np.zeros(5), (640, 480))
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    args = parser.parse_args(["--scenario", "smoke", "--out", str(tmp_path / "o"), "--sensing-camera", str(good),
+                              "--log-images", "2"])
+    cfg = config_from_args(args)
+    assert cfg.foxglove.enabled and cfg.foxglove.image_fps == 2.0
+    log = SessionLog(tmp_path / "s.mcap")
+    scene = FoxgloveScene.for_session(log, KIN, cfg, source=None)
+    msg = scene.transforms(0.0, NEUTRAL_Q)
+    log.close()
+    tf = next(x for x in msg.transforms if x.child_frame_id == SENSING_CAMERA)
+    assert (tf.parent_frame_id, tf.translation.x, tf.translation.y, tf.translation.z) == ("base", 2.1, -0.4, 1.3)
+    args = parser.parse_args(["--scenario", "smoke", "--out", str(tmp_path / "o"), "--sensing-camera", str(bare)])
+    with pytest.raises(UserError, match="T_base_camera"):
+        config_from_args(args)
+    off = config_from_args(parser.parse_args(["--scenario", "smoke", "--out", str(tmp_path / "o"), "--no-foxglove"]))
+    assert not off.foxglove.enabled

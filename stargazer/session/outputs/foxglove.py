@@ -209,7 +209,8 @@ class FoxgloveScene:
         if getattr(cfg, "sensing_camera", None):
             from ...sensing.calibration import load_camera_model
 
-            T = np.asarray(load_camera_model(cfg.sensing_camera).T_base_camera, float)
+            cam = load_camera_model(cfg.sensing_camera)  # a CameraModel, or its checked fields as a mapping
+            T = np.asarray(cam["T_base_camera"] if isinstance(cam, Mapping) else cam.T_base_camera, float)
         return cls(log, kin, getattr(cfg, "foxglove", None), size=tuple(cfg.size),
                    props=props if isinstance(props, Mapping) else None, sensing_camera=T, faults=faults)
 
