@@ -281,3 +281,21 @@ def test_sensing_camera_flag_puts_its_calibrated_pose_on_tf(tmp_path):
         config_from_args(args)
     off = config_from_args(parser.parse_args(["--scenario", "smoke", "--out", str(tmp_path / "o"), "--no-foxglove"]))
     assert not off.foxglove.enabled
+
+
+def test_preview_tool_resolves_the_scene_from_the_file_alone(tmp_path):
+    """tools/foxglove_preview.py: every entity's frame resolves through /tf, and the scene is drawn."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    path = tmp_path / "session.mcap"
+    _take(path, seconds=1.5)
+    tool = Path(__file__).resolve().parents[1] / "tools" / "foxglove_preview.py"
+    out = tmp_path / "preview.png"
+    proc = subprocess.run([sys.executable, str(tool), str(path), "--t", "1.2", "--out", str(out)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert out.stat().st_size > 10_000
+    for topic in ("/scene/robot", "/scene/camera", "/scene/instructor", "/camera/image"):
+        assert topic in proc.stdout
