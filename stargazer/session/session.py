@@ -384,7 +384,7 @@ class Session:
         self.stream = GuardedStream(self.backend, self.kin, self.q0, dt=DT, keepout=self.keepout,
                                     watchdog=self.watchdog, events=self._event, faults=self._fault,
                                     write=self.log.write, log_commands=cfg.log_commands)
-        self.controls = LiveControls(self.monitor, self.director, events=self._event, tree_changed=self._publish_tree)
+        self.controls = LiveControls(self.monitor, self.director, events=self._event)
         self._camera_pos = self.kin.camera_pose(self.q0)[:3, 3]
         self._cues = None
         self._dout = None
@@ -404,7 +404,7 @@ class Session:
         paced = cfg.realtime or self.source.live
         frame_budget = 1.0 / cfg.fps  # a live take this far behind the wall clock skips its next picture
         self._lag: list[float] = []  # seconds behind the wall clock at planner ticks (live takes)
-        self._lag_warned = False
+        self._skips, self._skipped_s = 0, 0.0
         bar = Progress(None if n_steps is None else duration, label="session", enabled=cfg.progress)
         old_term = None
         try:
@@ -418,7 +418,10 @@ class Session:
             while (n_steps is None or i < n_steps) and not self._interrupted:
                 t = self.t_now = i * DT
                 if sched.director(i):
-                    wall0 += self.controls.wait(t, lambda: self._interrupted)
+                    paused = self.controls.wait(t, lambda: self._interrupted)
+                    if paused:
+                        wall0 += paused
+                        self.source.rebase(t)  # a live source's stamps go on from here
                     self._director_tick(t)
                     self.scene.robot(t, self.stream.q)  # /tf at 30 Hz
                 if sched.planner(i):
@@ -428,9 +431,15 @@ class Session:
                         if ahead > 0:
                             time.sleep(ahead)
                         self._lag.append(max(0.0, -ahead))
-                        if -ahead > 1.0 and not self._lag_warned:
-                            self._lag_warned = True
-                            self._event(t, "behind", f"the take is {-ahead:.1f} s behind the wall clock")
+                        if -ahead > cfg.max_lag:  # far behind: the take goes on from now, not from the past
+                            wall0 -= ahead
+                            self._skips += 1
+                            self._skipped_s += -ahead
+                            self.source.rebase(t)
+                            if self._skips == 1 or self._skips % 20 == 0:
+                                self._event(t, "behind", f"the take was {-ahead:.2f} s behind the wall clock: it goes "
+                                            f"on from now ({self._skips} skips, {self._skipped_s:.1f} s so far)",
+                                            count=self._skips)
                     wall = time.perf_counter() - wall0
                     bar.update(t, note=f"{t / wall:.1f}x real time" if wall > 0 else "")
                 if sched.frame(i):
@@ -501,6 +510,7 @@ class Session:
             extra["live"] = {"lag_ms_p50": round(float(np.percentile(lag, 50)), 2),
                              "lag_ms_p99": round(float(np.percentile(lag, 99)), 2),
                              "lag_ms_max": round(float(lag.max()), 2),
+                             "clock_skips": self._skips, "skipped_s": round(self._skipped_s, 3),
                              "video_frames_dropped": self.frames.dropped}
         self.metrics = compute_metrics(self.records, duration=t_end, wall_s=wall, limits=stream.counts,
                                        settle_tolerance=cfg.settle_tolerance, extra=extra)

@@ -2,13 +2,15 @@
 
 ::
 
+    stargazer security init certs              # once: a CA and one certificate per role
     # robot machine (listens; the others connect to it)
-    stargazer node robot --backend pybullet --listen tcp/0.0.0.0:7447
+    stargazer node robot --backend pybullet --secure certs --listen tls/0.0.0.0:7447
     # workstation
-    stargazer node director --tree trees/stargazer.yaml --connect tcp/robot-pc:7447 --out director-out
-    stargazer node sensors --scenario lego --connect tcp/robot-pc:7447
-    stargazer node monitor --port 8080 --connect tcp/robot-pc:7447
+    stargazer node director --tree trees/stargazer.yaml --secure certs --connect tls/robot-pc:7447 --out director-out
+    stargazer node sensors --scenario lego --secure certs --connect tls/robot-pc:7447
+    stargazer node monitor --port 8080 --secure certs --connect tls/robot-pc:7447
 
+A plain ``tcp/`` endpoint off loopback is refused unless ``--insecure`` (then it warns).
 Key expressions, payloads and a two-machine example: ``stargazer/session/nodes/NODES.md``.
 Every node ends cleanly on Ctrl-C or SIGTERM; the robot brakes to rest first.
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -37,10 +40,15 @@ def _common(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("Zenoh")
     g.add_argument("--prefix", default="stargazer/default", help="key-expression prefix shared by the nodes of one take")
     g.add_argument("--listen", action="append", type=_endpoint, default=[], metavar="ENDPOINT",
-                   help="listen on a Zenoh endpoint, e.g. tcp/0.0.0.0:7447 (repeatable)")
+                   help="listen on a Zenoh endpoint, e.g. tls/0.0.0.0:7447 with --secure (repeatable)")
     g.add_argument("--connect", action="append", type=_endpoint, default=[], metavar="ENDPOINT",
-                   help="connect to a peer, e.g. tcp/192.168.1.20:7447 (repeatable; retried until it is up)")
+                   help="connect to a peer, e.g. tls/192.168.1.20:7447 (repeatable; retried until it is up)")
     g.add_argument("--scouting", action="store_true", help="also find peers by multicast scouting (trusted LAN only)")
+    g.add_argument("--secure", metavar="DIR",
+                   help="Zenoh TLS with mutual authentication and the take's access rules, with this node's "
+                        "certificate from DIR (make it with: stargazer security init DIR); endpoints are tls/HOST:PORT")
+    g.add_argument("--insecure", action="store_true",
+                   help="allow plain Zenoh on a non-loopback endpoint (anyone who reaches it can move the robot)")
     p.add_argument("--out", metavar="DIR", help="write this node's own log / summary here")
     p.add_argument("--duration", type=_positive, help="stop after this many seconds")
     p.add_argument("--quiet", action="store_true", help="less output on stderr")
@@ -91,18 +99,84 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     m.add_argument("--preview-fps", type=_positive, default=5.0, metavar="FPS",
                    help="preview frames per second at most (default 5)")
     m.add_argument("--size", type=_size, default=(640, 360), help="preview size WxH (default 640x360)")
+    m.add_argument("--token", default=os.environ.get("STARGAZER_MONITOR_TOKEN"), metavar="SECRET",
+                   help="the secret the page's requests must show (default: $STARGAZER_MONITOR_TOKEN; made and "
+                        "printed at start when --host is not loopback)")
+    m.add_argument("--https", action="store_true",
+                   help="serve HTTPS: with --tls-cert/--tls-key, else --secure DIR's monitor certificate, else a "
+                        "self-signed one made at start")
+    m.add_argument("--tls-cert", metavar="PEM", help="HTTPS certificate (with --tls-key)")
+    m.add_argument("--tls-key", metavar="PEM", help="HTTPS private key")
     _common(m)
 
 
-def open_bus(args):
+def check_security(args):
+    """``(credentials or None, warnings)``: ``--secure DIR`` checked; plain only on loopback unless ``--insecure``."""
+    from ...errors import UserError
+    from . import security
+
+    if args.secure and args.insecure:
+        raise UserError("--secure and --insecure: give one of them")
+    cred = security.load(args.secure, args.role) if args.secure else None
+    warnings = security.check_endpoints(list(args.listen) + list(args.connect), secure=cred is not None,
+                                        insecure=bool(args.insecure), scouting=bool(args.scouting))
+    return cred, warnings
+
+
+def open_bus(args, checked=None):
+    """The node's Zenoh session (``checked`` = :func:`check_security`'s result, else it is checked here)."""
+    import time
+
     from ...errors import UserError
     from .transport import ZenohBus
 
+    cred, warnings = checked or check_security(args)
+    if cred is not None:
+        import zenoh
+
+        # Zenoh's own warnings (a peer refused for showing no or a wrong certificate) go to the node's output
+        zenoh.init_log_from_env_or("warn,zenoh_link_tls::utils=error")
+    for w in warnings:
+        print(f"{args.role}: {w}", file=sys.stderr, flush=True)
+    if warnings and args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        with open(out / "security.log", "a") as f:
+            for w in warnings:
+                f.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} {args.role}: {w}\n")
     try:
-        return ZenohBus(prefix=args.prefix, listen=args.listen or None, connect=args.connect or None,
-                        scouting=bool(args.scouting))
+        bus = ZenohBus(prefix=args.prefix, listen=args.listen or None, connect=args.connect or None,
+                       scouting=bool(args.scouting), secure=cred)
     except Exception as err:  # zenoh raises its own error type for a bad endpoint / busy port
         raise UserError(f"cannot open the Zenoh session: {err}") from None
+    bus.warnings = warnings
+    return bus
+
+
+def _monitor_tls(args) -> tuple[str, str] | None:
+    """The monitor's HTTPS (certificate, key), or None for plain HTTP."""
+    import tempfile
+
+    from ...errors import UserError
+    from . import security
+
+    if args.token is not None and len(args.token) < 16:
+        raise UserError("--token: use at least 16 characters (or leave it out to have one made)")
+    if bool(args.tls_cert) != bool(args.tls_key):
+        raise UserError("--tls-cert and --tls-key go together")
+    if args.tls_cert:
+        return args.tls_cert, args.tls_key
+    if not args.https:
+        return None
+    if args.secure:
+        cred = security.load(args.secure, "monitor")
+        return str(cred.cert), str(cred.key)
+    d = tempfile.mkdtemp(prefix="stargazer-monitor-tls-")
+    cert, key = security.self_signed(d, hosts=(args.host,) if args.host not in ("0.0.0.0", "::") else ())
+    if not args.quiet:
+        print(f"monitor: HTTPS with a self-signed certificate ({cert}): the browser asks you to accept it",
+              file=sys.stderr)
+    return str(cert), str(key)
 
 
 def run(args) -> int:
@@ -110,6 +184,8 @@ def run(args) -> int:
     from ..build import resolve_tree
 
     role = args.role
+    checked = check_security(args)  # an exposed endpoint or bad certificate fails before anything starts
+    tls = _monitor_tls(args) if role == "monitor" else None
     if role == "director":
         tree = resolve_tree(args.tree)  # a bad tree fails before any network is opened
     if role == "robot":
@@ -127,7 +203,7 @@ def run(args) -> int:
             source = UdpSource(duration=args.duration, host=args.udp_host)
         else:
             source = ScenarioSource(args.scenario, seed=args.seed)
-    bus = open_bus(args)
+    bus = open_bus(args, checked)
     try:
         if role == "sensors":
             node = nodes.SensorsNode(bus, source, pace=0.0 if args.fast else float(args.speed),
@@ -166,7 +242,8 @@ def run(args) -> int:
             return 0 if summary["limit_violations"] == 0 else 1
         if role == "monitor":
             node = nodes.MonitorNode(bus, port=args.port, host=args.host, quiet=args.quiet, preview=args.preview,
-                                     camera=args.camera, preview_fps=args.preview_fps, size=args.size)
+                                     camera=args.camera, preview_fps=args.preview_fps, size=args.size,
+                                     token=args.token, tls=tls)
             node.run(duration=args.duration)
             return 0
     finally:
