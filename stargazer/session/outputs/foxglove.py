@@ -15,26 +15,26 @@ file).  The session calls it at a few points::
 Topics (all in the robot base frame ``base``; metres; camera frames with OpenCV axes, +x right,
 +y down, +z forward, as Foxglove's ``CameraCalibration`` expects):
 
-========================== ========================== ======================================================
-topic                      schema                     what
-========================== ========================== ======================================================
-``/tf``                    foxglove.FrameTransforms   ``base`` -> ``panda_link0`` ... ``panda_link8`` ->
-                                                      ``camera_optical`` (and ``panda_hand``), each link
-                                                      relative to its parent, from pinocchio FK; the
-                                                      sensing camera ``sensing_camera_optical`` if calibrated
-``/scene/workcell``        foxglove.SceneUpdate       workbench, robot stand, props, the scenario's named points
-``/scene/robot``           foxglove.SceneUpdate       the arm from cylinders and spheres locked to its link frames
-``/scene/instructor``      foxglove.SceneUpdate       the sensed skeleton (``/instructor``)
-``/scene/instructor/truth`` foxglove.SceneUpdate      the simulated instructor's true skeleton
-``/scene/keepout``         foxglove.SceneUpdate       the keep-out spheres the stream checks
-``/scene/camera``          foxglove.SceneUpdate       the frustum at the current zoom, the subject point and
-                                                      the framing target (the ray through the image point
-                                                      the subject should sit on)
-``/scene/plan``            foxglove.SceneUpdate       the planner's horizon as the camera's future path
-``/camera/image``          foxglove.CompressedImage   JPEG frames of the robot camera (``image_fps``, small)
-``/camera/calibration``    foxglove.CameraCalibration pinhole K of those frames at their zoom
-``/session/log``           foxglove.Log               session events and shot changes, with levels
-========================== ========================== ======================================================
+=========================== ========================== ======================================================
+topic                       schema                     what
+=========================== ========================== ======================================================
+``/tf``                     foxglove.FrameTransforms   ``base`` -> ``panda_link0`` ... ``panda_link8`` ->
+                                                       ``camera_optical`` (and ``panda_hand``), each link
+                                                       relative to its parent, from pinocchio FK; the
+                                                       sensing camera ``sensing_camera_optical`` if calibrated
+``/scene/workcell``         foxglove.SceneUpdate       workbench, robot stand, props, the scenario's named points
+``/scene/robot``            foxglove.SceneUpdate       the arm from cylinders and spheres locked to its link frames
+``/scene/instructor``       foxglove.SceneUpdate       the sensed skeleton (``/instructor``)
+``/scene/instructor/truth`` foxglove.SceneUpdate       the simulated instructor's true skeleton
+``/scene/keepout``          foxglove.SceneUpdate       the keep-out spheres the stream checks
+``/scene/camera``           foxglove.SceneUpdate       the frustum at the current zoom, the subject point and
+                                                       the framing target (the ray through the image point
+                                                       the subject should sit on)
+``/scene/plan``             foxglove.SceneUpdate       the planner's horizon as the camera's future path
+``/camera/image``           foxglove.CompressedImage   JPEG frames of the robot camera (``image_fps``, small)
+``/camera/calibration``     foxglove.CameraCalibration pinhole K of those frames at their zoom
+``/session/log``            foxglove.Log               session events and shot changes, with levels
+=========================== ========================== ======================================================
 """
 
 from __future__ import annotations
