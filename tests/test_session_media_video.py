@@ -98,6 +98,12 @@ def test_skipped_frames_repeat_the_last_picture_so_timestamps_stay_true(tmp_path
     got = dict(read_frames(path, [1, 2, 3, 4]))
     assert abs(int(got[2].mean()) - 120) < 8 and abs(int(got[3].mean()) - 120) < 8  # the previous picture
     assert abs(int(got[4].mean()) - 220) < 8
+    # a take that starts and ends on dropped pictures: the first picture fills the slots before it,
+    # the last one the slots after it, up to the end of the take
+    with VideoRecorder(tmp_path / "ends.mp4", fps, (64, 48), fill_gaps=True) as ends:
+        ends.write(np.full((48, 64, 3), 90, np.uint8), t=2 / fps)
+        ends.pad_to(5.5 / fps)
+    assert ends.frames == 6 and ends.repeated == 5 and video_info(tmp_path / "ends.mp4")["frames"] == 6
     # without fill_gaps (cut videos, captures) frames are written as given
     with VideoRecorder(tmp_path / "plain.mp4", fps, (64, 48)) as plain:
         plain.write(np.zeros((48, 64, 3), np.uint8), t=0.0)

@@ -103,7 +103,7 @@ class Frames:
         frames = worker_rss = None
         if self.render_worker is not None:
             try:
-                frames = self.render_worker.close()
+                frames = self.render_worker.close(t_end=t_end if self.dropped else None)
                 worker_rss = self.render_worker.peak_rss_mb
                 self._log_jpegs()  # the frames finished while closing
                 for e in self.render_worker.errors[:5]:
@@ -111,6 +111,10 @@ class Frames:
             except Exception as err:
                 self._fault(t_end, "render worker", err)
         elif self.recorder is not None:
+            if self.dropped:
+                for rec in (self.recorder, self.overlay_recorder):
+                    if rec is not None:
+                        rec.pad_to(t_end)
             frames = self.recorder.frames  # with the fillers for dropped frames
         if self.camera is not None:
             try:

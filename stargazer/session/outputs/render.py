@@ -59,6 +59,11 @@ def _serve(address: str, authkey: bytes) -> None:
             job = conn.recv()
             if job is None:
                 break
+            if job[0] == "pad":  # the take ended on dropped frames: their slots repeat the last picture
+                rec.pad_to(job[1])
+                if over is not None:
+                    over.pad_to(job[1])
+                continue
             index, t, q, truth, fov, info, want_jpeg, log_jpeg = job
             jpeg = small = None
             try:
@@ -188,10 +193,12 @@ class RenderWorker:
         out, self._log_jpegs = self._log_jpegs, []
         return out
 
-    def close(self, timeout: float = 600.0) -> int:
-        """Finish the queued frames and close the videos; returns the number of frames written."""
+    def close(self, timeout: float = 600.0, t_end: float | None = None) -> int:
+        """Finish the queued frames (padded to ``t_end``'s slots) and close the videos; the frames written."""
         try:
             if self.proc.poll() is None:
+                if t_end is not None:
+                    self._conn.send(("pad", float(t_end)))
                 self._conn.send(None)
                 while not self._done:
                     msg = self._recv(timeout)

@@ -20,6 +20,7 @@ time, and ``/camera/frame`` messages in the log map frame indices to session tim
 from __future__ import annotations
 
 import functools
+import math
 import os
 import tempfile
 from contextlib import contextmanager
@@ -119,9 +120,10 @@ class VideoRecorder:
         if not bgr:
             img = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
         img = np.ascontiguousarray(img)
-        if self.fill_gaps and t is not None and self._last is not None:
+        if self.fill_gaps and t is not None:
+            fill = self._last if self._last is not None else img  # before the first picture: the first one
             while self.frames < round(float(t) * self.fps):  # skipped slots show the previous picture
-                self._writer.write(self._last)
+                self._writer.write(fill)
                 self.times.append(self.frames / self.fps)
                 self.frames += 1
                 self.repeated += 1
@@ -131,6 +133,15 @@ class VideoRecorder:
         self.times.append(float(t) if t is not None else self.frames / self.fps)
         self.frames += 1
         return self.frames - 1
+
+    def pad_to(self, t_end: float) -> None:
+        """``fill_gaps``: repeat the last picture up to the slots of a take that ended at ``t_end``."""
+        if self.fill_gaps and self._last is not None and not self.closed:
+            while self.frames < math.ceil(float(t_end) * self.fps - 1e-9):  # the slots k / fps < t_end
+                self._writer.write(self._last)
+                self.times.append(self.frames / self.fps)
+                self.frames += 1
+                self.repeated += 1
 
     def close(self) -> None:
         if not self.closed:
