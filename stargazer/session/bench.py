@@ -7,7 +7,9 @@ Every take is a fresh ``stargazer run`` process (so peak memory is the take's ow
   (targets: >= 5x and >= 1x real time, peak RSS <= 1.5 GB, render worker included);
 * **scores**: every bundled scenario with our planner and with the paper's baseline planner
   (``stargazer/planner/baseline.py``) in the same take otherwise (targets, ours: agreement
-  >= 0.9, zero limit violations, zero recoveries, action-shot framing error median <= 3 %).
+  >= 0.9, zero limit violations, zero recoveries, action-shot framing error median <= 3 %;
+  modifier agreement, framing and angle together against the scenario's expected modifiers,
+  >= 0.95 and no false modifier activation).
 
 ::
 
@@ -26,7 +28,8 @@ import tempfile
 import time
 from pathlib import Path
 
-TARGETS = {"rtf_no_video": 5.0, "rtf_video": 1.0, "rss_mb": 1536.0, "agreement": 0.9, "action_fe_p50": 0.03}
+TARGETS = {"rtf_no_video": 5.0, "rtf_video": 1.0, "rss_mb": 1536.0, "agreement": 0.9, "action_fe_p50": 0.03,
+           "modifier_agreement": 0.95, "false_modifier_activations": 0}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -56,7 +59,29 @@ def take(scenario: str, out: Path, planner: str = "mpc", video: bool = False, fp
         return {"error": f"exit {proc.returncode}: {tail}", "scenario": scenario, "planner": planner}
     m = json.loads(mpath.read_text())
     m["process_wall_s"] = round(wall, 2)
+    if "modifier_agreement" not in m:  # a session that does not score modifiers itself: from its log
+        add_modifier_scores(m, out / "session.mcap", scenario)
     return m
+
+
+def add_modifier_scores(m: dict, log: Path, scenario: str) -> None:
+    """Put ``modifier_agreement`` and the false modifier activations of the take's log into ``m``."""
+    from .log import read_topics
+    from .metrics import modifier_agreement, scenario_expected_modifiers
+
+    expected = scenario_expected_modifiers(scenario)
+    if expected is None or not log.exists():
+        return
+    mods = modifier_agreement(read_topics(log, ["/director/shot"]).get("/director/shot", []), expected,
+                              m["duration_s"])
+    m["modifier_agreement"] = {k: mods[k] for k in ("framing", "angle", "combined")}
+    m["false_modifier_activations"] = mods["false_activations"]
+    m["false_modifier_activations_per_min"] = mods["false_activations_per_min"]
+    m["false_modifier_activation_list"] = mods["false"]
+
+
+def _mods(m: dict) -> dict:
+    return m.get("modifier_agreement") or {}
 
 
 def _action_fe(m: dict) -> float | None:
@@ -120,7 +145,7 @@ def run(args) -> int:
     print("\nScores per scenario (ours | baseline); action fe = framing error of the action shot against the "
           "sensed hands (what the planner frames), true = against the simulated instructor's real hands")
     head = (f"{'scenario':12s}{'planner':>9s}{'agree':>8s}{'action fe p50':>15s}{'p95':>8s}{'true p50':>10s}"
-            f"{'violations':>11s}"
+            f"{'framing':>8s}{'angle':>7s}{'mods':>7s}{'false/min':>10s}{'violations':>11s}"
             f"{'recov.':>7s}{'solve p50':>10s}{'p99 ms':>8s}{'fails':>7s}{'x real':>8s}")
     print(head + "\n" + "-" * len(head))
     ok = True
@@ -136,6 +161,8 @@ def run(args) -> int:
             p = m["planner"]
             print(f"{name:12s}{planner:>9s}{_f(m.get('agreement')):>8s}{_f(act.get('framing_error_p50'), '{:.2%}'):>15s}"
                   f"{_f(act.get('framing_error_p95'), '{:.1%}'):>8s}{_f(act.get('framing_error_truth_p50'), '{:.2%}'):>10s}"
+                  f"{_f(_mods(m).get('framing')):>8s}{_f(_mods(m).get('angle')):>7s}{_f(_mods(m).get('combined')):>7s}"
+                  f"{_f(m.get('false_modifier_activations_per_min'), '{:.2f}'):>10s}"
                   f"{viol:>11d}{m['recoveries']:>7d}"
                   f"{_f(p.get('solve_ms_p50'), '{:.1f}'):>10s}{_f(p.get('solve_ms_p99'), '{:.1f}'):>8s}"
                   f"{p.get('failures', 0):>7d}{m['realtime_factor']:>8.2f}")
@@ -161,6 +188,11 @@ def run(args) -> int:
     if ours:
         checks.append(("agreement >= 0.9 on every scenario", all((x.get("agreement") or 0) >= 0.9 for x in ours),
                        ", ".join(f"{_f(x.get('agreement'), '{:.2f}')}" for x in ours)))
+        checks.append((f"modifier agreement >= {TARGETS['modifier_agreement']:g} on every scenario",
+                       all((_mods(x).get("combined") or 0) >= TARGETS["modifier_agreement"] for x in ours),
+                       ", ".join(_f(_mods(x).get("combined"), "{:.2f}") for x in ours)))
+        checks.append(("no false modifier activation", all(x.get("false_modifier_activations", 1) == 0 for x in ours),
+                       ", ".join(str(x.get("false_modifier_activations", "n/a")) for x in ours)))
         checks.append(("zero limit violations", all(sum(x["limits"].values()) == 0 for x in ours), ""))
         checks.append(("zero recoveries", all(x["recoveries"] == 0 for x in ours), ""))
         checks.append(("action framing error median <= 3 %",

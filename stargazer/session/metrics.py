@@ -20,6 +20,11 @@ What is measured:
   framing error within ``settle_tolerance``;
 * ``agreement``: fraction of the take in which the active shot kind (or name) matches the
   scenario's expected shot (``/expected``);
+* ``modifier_agreement`` (when the scenario's expected modifiers are known: the
+  ``expected_modifiers`` argument, :meth:`~stargazer.sim.scenario.Scenario.expected_modifier_intervals`):
+  fraction of the take in which the framing, the angle, and both together match the expected
+  ones; ``false_modifier_activations`` / ``false_modifier_activations_per_min``: times the take
+  went tight or high where the scenario never asked for it (see :func:`modifier_agreement`);
 * ``planner``: solve time p50/p99, failures (status other than ``ok``);
 * ``limits``: 1 kHz limit violations (from :class:`~stargazer.robot.limits_check.LimitMonitor`);
 * ``recoveries``: times the arm had to stop (``/session/event`` kind ``stop``), by reason.
@@ -58,6 +63,79 @@ def shot_intervals(shots: list[dict], duration: float) -> list[tuple[float, floa
         if t1 > t0 or i + 1 == len(shots):
             out.append((t0, t1, rec))
     return out
+
+
+#: modifier values that are an activation (a cue changed the shot), per modifier
+ACTIVE_MODIFIERS = {"framing": "tight", "angle": "high"}
+#: seconds an activation may start before or end after the expected interval of the same value
+ACTIVATION_TOLERANCE_S = 1.0
+
+
+def _mod_runs(intervals) -> list[tuple[float, float, str]]:
+    """Merged ``(t0, t1, value)`` runs of one modifier."""
+    out: list[list] = []
+    for t0, t1, v in intervals:
+        if out and out[-1][2] == v and abs(out[-1][1] - t0) < 1e-9:
+            out[-1][1] = t1
+        elif t1 > t0:
+            out.append([t0, t1, v])
+    return [tuple(r) for r in out]
+
+
+def modifier_agreement(shots: list[dict], expected: list, duration: float, step: float = 0.01,
+                       tolerance_s: float = ACTIVATION_TOLERANCE_S) -> dict:
+    """Framing and angle of the take against the scenario's expected modifiers.
+
+    ``shots`` are ``/director/shot`` records (``modifiers: {framing, angle}``), ``expected`` is
+    ``[(t0, t1, (framing, angle))]`` (:meth:`Scenario.expected_modifier_intervals`)::
+
+        m = modifier_agreement(records["/director/shot"], scenario.expected_modifier_intervals(), 60.0)
+        m["framing"], m["angle"], m["combined"], m["false_activations"]
+
+    Agreement is the fraction of 10 ms samples where the value matches.  An *activation* is a
+    run of ``tight`` framing or ``high`` angle in the take; it is false when it overlaps no
+    expected run of the same value widened by ``tolerance_s`` on each side (a late or early
+    switch is an agreement loss, not a false activation).
+    """
+    duration = float(duration)
+    ivs = shot_intervals(shots, duration)
+    actual = {k: [(a, b, (r.get("modifiers") or {}).get(k, "normal" if k == "framing" else "standard"))
+                  for a, b, r in ivs] for k in ACTIVE_MODIFIERS}
+    want = {"framing": [(a, b, v[0]) for a, b, v in expected], "angle": [(a, b, v[1]) for a, b, v in expected]}
+    grid = np.arange(0.0, duration, step)
+    out: dict = {}
+    hits = {}
+    for k in ACTIVE_MODIFIERS:
+        at, av = [a for a, _, _ in actual[k]], [v for _, _, v in actual[k]]
+        wt, wv = [a for a, _, _ in want[k]], [v for _, _, v in want[k]]
+        hits[k] = np.array([_step_lookup(at, av, t) == _step_lookup(wt, wv, t) for t in grid], bool)
+        out[k] = float(hits[k].mean()) if len(grid) else None
+    out["combined"] = float((hits["framing"] & hits["angle"]).mean()) if len(grid) else None
+    false = []
+    for k, active in ACTIVE_MODIFIERS.items():
+        expected_on = [(a - tolerance_s, b + tolerance_s) for a, b, v in _mod_runs(want[k]) if v == active]
+        for a, b, v in _mod_runs(actual[k]):
+            if v == active and not any(lo < b and a < hi for lo, hi in expected_on):
+                false.append({"t": round(a, 3), "modifier": k, "value": v, "duration_s": round(b - a, 3)})
+    minutes = duration / 60.0
+    out["false_activations"] = len(false)
+    out["false_activations_per_min"] = len(false) / minutes if minutes > 0 else None
+    out["false"] = sorted(false, key=lambda f: f["t"])
+    return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in out.items()}
+
+
+def scenario_expected_modifiers(scenario) -> list | None:
+    """The expected ``(t0, t1, (framing, angle))`` of a scenario (a :class:`Scenario`, a bundled
+    name or a path, e.g. a log's ``/session/meta`` ``scenario``), or None if it cannot be loaded."""
+    if scenario is None:
+        return None
+    try:
+        from ..sim.scenario import Scenario
+
+        sc = scenario if hasattr(scenario, "expected_modifier_intervals") else Scenario.load(str(scenario))
+        return sc.expected_modifier_intervals()
+    except Exception:  # not a scenario take (UDP, replay of a foreign log): nothing to compare
+        return None
 
 
 def _step_lookup(times: list[float], values: list, t: float):
@@ -102,6 +180,7 @@ def compute_metrics(
     limits: Mapping[str, int] | None = None,
     settle_tolerance: float = SETTLE_TOLERANCE,
     extra: Mapping | None = None,
+    expected_modifiers: list | None = None,
 ) -> dict:
     shots = list(records.get("/director/shot", []))
     planner = list(records.get("/planner", []))
@@ -213,6 +292,12 @@ def compute_metrics(
         "events": {k: sum(1 for e in events if e.get("kind") == k) for k in sorted({e.get("kind") for e in events})},
         "peak_rss_mb": round(peak_rss_mb(), 1),
     }
+    if expected_modifiers is not None:
+        mods = modifier_agreement(shots, expected_modifiers, duration)
+        out["modifier_agreement"] = {k: mods[k] for k in ("framing", "angle", "combined")}
+        out["false_modifier_activations"] = mods["false_activations"]
+        out["false_modifier_activations_per_min"] = mods["false_activations_per_min"]
+        out["false_modifier_activation_list"] = mods["false"]
     if extra:
         out.update(extra)
     return out

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .tracks import Segment, SessionTracks
+from .tracks import Segment, SessionTracks, runs
 
 KIND_COLORS = {
     "instructor": "#4C72B0",
@@ -55,7 +55,7 @@ def keyframe_times(tracks: SessionTracks, max_keyframes: int = 8) -> list[tuple[
     msgs = tracks.shot_msgs
     if not msgs:
         return []
-    from .tracks import _shot_value, runs
+    from .tracks import _shot_value
 
     vals = [f"{_shot_value(m, 'kind')}|{_shot_value(m, 'framing')}|{_shot_value(m, 'angle')}" for m in msgs]
     segs = runs([float(m["t"]) for m in msgs], vals, tracks.t_end, msgs)
@@ -90,12 +90,15 @@ def _grab_frames(video, times: list[float], tracks: SessionTracks) -> list[np.nd
 
 
 def render_timeline(log: Any, out_png, keyframes_from=None, max_keyframes: int = 8, title: str | None = None,
-                    video=None, cuts=None) -> Path:
+                    video=None, cuts=None, expected_modifiers=None) -> Path:
     """Draw the timeline of the session ``log`` into ``out_png``; returns the path.
 
     ``keyframes_from`` (alias ``video``) is the session's video; without it the figure has no
     keyframe row.  ``cuts`` (``[(t0, t1), ...]``, see :mod:`stargazer.session.cut`) adds an
-    "Auto-cut" row marking the footage the cut removes.
+    "Auto-cut" row marking the footage the cut removes.  ``expected_modifiers``
+    (``[(t0, t1, (framing, angle))]``; by default the log's scenario's
+    ``expected_modifier_intervals()``) adds "Expected angle" and "Expected framing" rows above
+    what the take did, and the modifier agreement to the title.
     """
     import matplotlib
 
@@ -119,8 +122,22 @@ def render_timeline(log: Any, out_png, keyframes_from=None, max_keyframes: int =
     if expected:
         rows.append(("Expected shot", expected, KIND_COLORS, 1.0))
         rows.append(("Agreement", None, None, 0.35))
-    rows += [("Shot type", kinds, KIND_COLORS, 1.0), ("Camera angle", tracks.segments("angle"), ANGLE_COLORS, 0.8),
-             ("Framing", tracks.segments("framing"), FRAMING_COLORS, 0.8),
+    from .metrics import modifier_agreement, scenario_expected_modifiers
+
+    if expected_modifiers is None:
+        expected_modifiers = scenario_expected_modifiers(tracks.meta.get("scenario"))
+    exp_angle, exp_framing, mod_agree = [], [], None
+    if expected_modifiers:
+        exp_framing = runs([a for a, _, _ in expected_modifiers], [v[0] for _, _, v in expected_modifiers], t1)
+        exp_angle = runs([a for a, _, _ in expected_modifiers], [v[1] for _, _, v in expected_modifiers], t1)
+        mod_agree = modifier_agreement(tracks.shot_msgs, expected_modifiers, t1) if tracks.shot_msgs else None
+    rows.append(("Shot type", kinds, KIND_COLORS, 1.0))
+    if exp_angle:
+        rows.append(("Expected angle", exp_angle, ANGLE_COLORS, 0.5))
+    rows.append(("Camera angle", tracks.segments("angle"), ANGLE_COLORS, 0.8))
+    if exp_framing:
+        rows.append(("Expected framing", exp_framing, FRAMING_COLORS, 0.5))
+    rows += [("Framing", tracks.segments("framing"), FRAMING_COLORS, 0.8),
              ("Movement", tracks.segments("movement"), MOVEMENT_COLORS, 0.8)]
     events = tracks.cue_events()
     if events:
@@ -176,7 +193,7 @@ def render_timeline(log: Any, out_png, keyframes_from=None, max_keyframes: int =
             for s in segs:
                 c = _color(pal, s.value)
                 ax.broken_barh([(s.t0, s.duration)], (y + 0.05, h - 0.1), facecolors=c, edgecolor="white", linewidth=0.6)
-                key = "Shot type" if label in ("Expected shot", "Shot type") else label
+                key = "Shot type" if label in ("Expected shot", "Shot type") else label.replace("Expected a", "Camera a").replace("Expected f", "F")
                 used[key][s.value] = c
                 if label in ("Expected shot", "Shot type") and s.duration > 0.06 * span:
                     ax.text(s.mid, yc, s.value, ha="center", va="center", fontsize=8, color="white", weight="bold",
@@ -254,6 +271,9 @@ def render_timeline(log: Any, out_png, keyframes_from=None, max_keyframes: int =
     parts.append(f"{span:.0f} s")
     if agree is not None:
         parts.append(f"agreement with expected shots {100 * agree:.0f} %")
+    if mod_agree is not None:
+        parts.append(f"framing {100 * mod_agree['framing']:.0f} %, angle {100 * mod_agree['angle']:.0f} % as expected, "
+                     f"{mod_agree['false_activations']} false modifier activations")
     fig.text(left / W, 1 - 0.3 / H, "  \u00b7  ".join(parts), ha="left", va="center", fontsize=11, weight="bold")
     out = Path(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)
