@@ -129,7 +129,8 @@ def speech_figures() -> dict:
     notes = {"family-grouped CV": "whole phrasing families held out (pessimistic)",
              "speech_dev.tsv": "seen while choosing features (optimistic)",
              "speech_holdout.tsv": "seen while choosing data (optimistic)",
-             "speech_final.tsv": "never used for a choice", "speech_blind.tsv": "never used for a choice; ASR-like text"}
+             "speech_final.tsv": "never used for a choice", "speech_blind.tsv": "never used for a choice; ASR-like text",
+             "speech_unseen.tsv": "#11: greetings, close/top/look senses, back to normal; never used for a choice"}
 
     def pr_rows(source, sc, n=None):
         for c in ("tight", "high"):
@@ -141,6 +142,16 @@ def speech_figures() -> dict:
 
     if all(c in fcv for c in ("tight", "high")):
         pr_rows("family-grouped CV", fcv, clf.info.get("sentences"))
+    argmax = clf.info.get("family_cv_argmax") or {}
+    if all(c in argmax for c in ("tight", "high")) and all(c in fcv for c in ("tight", "high")):
+        for c in ("tight", "high"):  # what abstaining below min_confidence buys and costs
+            rows.append(_row(f"{c} P / R without abstention, family CV", None,
+                             f"{argmax[c]['precision']:.3f} / {argmax[c]['recall']:.3f}",
+                             f"at min_confidence {clf.min_confidence:g}: P {fcv[c]['precision']:.3f}, "
+                             f"R {fcv[c]['recall']:.3f} (recall cost {argmax[c]['recall'] - fcv[c]['recall']:+.3f})"
+                             if c == "tight" else
+                             f"P {fcv[c]['precision']:.3f}, R {fcv[c]['recall']:.3f} "
+                             f"(recall cost {argmax[c]['recall'] - fcv[c]['recall']:+.3f})"))
     all_sentences: list[str] = []
     for name, path in DEFAULT_TEST_FILES.items():
         rs = read_speech_tsv(path)

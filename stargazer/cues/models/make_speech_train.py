@@ -187,6 +187,42 @@ def main(out_path: str) -> None:
     fam("high", "question-above", "see how everything is arranged? let's look from above", "notice the pattern? view it from the top", "do you see the layout? let's go overhead", "can you spot the symmetry? look down from above")
     fam("none", "look-to-find", "look at the chart to find the right size", "look in the box for the spare screws", "look on the back for the serial number", "check the table in the manual for {o}", "look at the recipe card for the timing")
     fam("none", "question-none", "see how easy that was?", "notice how quickly it dries?", "do you see why we sanded first?", "can you guess what comes next?", "did you spot the mistake I made earlier?")
+    # ---------------- round 4 (issue #11): the kinds of false cues seen in full takes.  Greetings that
+    # announce the lesson, "close" / "top" / "look" / "tight" in other senses as imperatives and nouns,
+    # requests to go back to the normal view or wider (none: only tight and high change a modifier),
+    # "show you" without a request to come closer, and takes on "take a look" without "closer".
+    TASK = ["build a lego crane", "replace skateboard bearings", "throw a clay bowl", "set up a VR headset",
+            "bake sourdough bread", "solder a blinking LED kit", "cut a dovetail joint", "sew a zip pouch"]
+    fam("none", "greeting-how-to", "hi, I'm going to show you how to {t}", "hello everyone, today I'll show you how to {t}",
+        "hey there, in this video we'll learn how to {t}", "hi, my name is Alex and today we {t}", "welcome, this is a quick guide on how to {t}")
+    fam("none", "intro-look-at", "today we're going to take a look at how to {t}", "in this lesson we look at how to {t}",
+        "this week we're looking at how to {t}", "in today's video I'll walk you through how to {t}", "let's take a look at how you {t}")
+    fam("none", "show-you", "let me show you how to attach {o}", "I'll show you the next step", "I'm going to show you where {o} goes",
+        "now I'll show you how it all fits", "let me show you what I mean", "I'll show you a trick for {o}")
+    fam("none", "close-imperative", "close the gap in {o} with filler", "close the seam with a running stitch", "close the circuit by joining the wires",
+        "close the hole with a bit of putty", "close the joint by pressing {o} firmly", "close off the end of {o}")
+    fam("none", "close-adjective", "the fit is really close", "hold {o} close to your body", "the two holes sit close together",
+        "the colour is a close match", "we're close to the finish line", "keep the clamp close by")
+    fam("none", "look-noun", "this gives {o} a brand new look", "a fresh new look for your desk", "I love the look of {o}",
+        "for a cleaner look, sand {o} again", "the rustic look works well here", "a whole new look for the old chair")
+    fam("none", "look-verb-other", "look for {o} in the kit", "look it up in the booklet", "look out, {o} is hot",
+        "it looks like {o} is finished", "look around the shop for a cheaper one", "looking good so far")
+    fam("none", "top-verb", "top it with a coat of wax", "top off the jar with water", "top the cake with cream",
+        "top up the oil in {o}", "the tops of the bricks must be level", "we topped the frame with a board")
+    fam("none", "tight-other4", "pull the knot tight", "a tight fit is what we want", "screw {o} in nice and tight",
+        "the lid is on tight", "wind the thread tightly around {o}", "money is tight so use scrap wood")
+    fam("none", "back-to-normal", "okay, back to normal", "let's go back to the normal view", "back to the standard shot please",
+        "return to the usual view", "that's enough, go back to normal", "back to the default view", "go back to the regular camera",
+        "back to where we were", "normal shot again")
+    fam("none", "reset-view", "reset the camera", "reset the view to the start", "undo the zoom", "put the camera back where it was",
+        "cancel that view", "let's return the camera to its normal position")
+    fam("none", "zoom-out-wide", "zoom out a bit", "pull back so we see everything", "go wider please", "a wider shot please",
+        "let's zoom back out", "back out to the wide view")
+    fam("none", "take-a-look", "let's take a look at the next step", "we'll take a look at {o} later", "let's look at what comes next",
+        "let's have a look at the second part", "take a look at the finished piece", "now let's look at the other side")
+    fam("none", "outro", "that's it for this video, thanks for watching", "if you liked this, subscribe for more",
+        "see you in the next tutorial", "I hope this helped you {t}", "leave a comment if you tried it")
+
     # registers the speech recogniser produces: fillers, repeats, context before or after
     FILL = ["um ", "uh ", "so um ", "okay so uh ", "right so ", "yeah so ", "and uh ", "alright um ", "you know ", "so basically "]
     CTX_PRE = ["this is the tricky bit so ", "now that the glue is set ", "before we move on ", "okay this part matters so ",
@@ -214,10 +250,12 @@ def main(out_path: str) -> None:
             for t in templates:
                 if "{o}" in t:
                     objs = rng.sample(ALL, 3)
+                elif "{t}" in t:
+                    objs = rng.sample(TASK, 3)
                 else:
                     objs = [None, None] if label != "none" else [None]
                 for o in objs:
-                    s = t.format(o=o) if o else t
+                    s = t.format(o=o, t=o) if o else t
                     s = rng.choice(PRE) + s + rng.choice(SUF)
                     s = register(s)
                     s = s[0].upper() + s[1:] if rng.random() < 0.6 else s.lower()
@@ -227,7 +265,7 @@ def main(out_path: str) -> None:
     norm = lambda t: " ".join(re.sub(r"[^\w'\- ]+", " ", t.lower()).split())
     here = os.path.dirname(os.path.abspath(__file__))
     seen = set()
-    for name in ("speech_dev.tsv", "speech_holdout.tsv", "speech_final.tsv", "speech_blind.tsv"):
+    for name in ("speech_dev.tsv", "speech_holdout.tsv", "speech_final.tsv", "speech_blind.tsv", "speech_unseen.tsv"):
         with open(os.path.join(here, name)) as fh:
             seen |= {norm(line.split("\t")[-1]) for line in fh.read().splitlines()[1:] if line.strip()}
     out = []
