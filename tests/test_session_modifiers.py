@@ -76,3 +76,22 @@ def test_timeline_draws_the_expected_modifiers(tmp_path):
     # the take never went tight or high: only the expected rows (and the legend) carry the colours
     assert pixels(drawn, FRAMING_COLORS["tight"]) > pixels(plain, FRAMING_COLORS["tight"]) + 500
     assert pixels(drawn, ANGLE_COLORS["high"]) > pixels(plain, ANGLE_COLORS["high"]) + 500
+
+
+def test_bench_session_scores_modifiers_from_the_take_log(tmp_path):
+    """bench session: a take whose metrics lack the modifier figures gets them from its log."""
+    from test_session_media_log import write_session_mcap
+
+    from stargazer.session.bench import add_modifier_scores
+
+    expected = scenario_expected_modifiers("smoke")
+    assert expected[-1][2] == ("normal", "standard")  # smoke ends on the normal view
+    follows = [_shot(t0, *v) for t0, _, v in expected]  # the take does exactly what smoke expects
+    log = write_session_mcap(tmp_path / "session.mcap", {"/director/shot": follows + [_shot(expected[-1][1] - 2.0, "tight")]})
+    m = {"duration_s": expected[-1][1]}
+    add_modifier_scores(m, log, "smoke")
+    assert m["modifier_agreement"]["combined"] == pytest.approx(1 - 2.0 / m["duration_s"], abs=2e-3)
+    assert m["false_modifier_activations"] == 1  # the zoom in the last 2 s nobody asked for
+    untouched = {"duration_s": 10.0}
+    add_modifier_scores(untouched, tmp_path / "missing.mcap", "smoke")
+    assert untouched == {"duration_s": 10.0}

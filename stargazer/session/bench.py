@@ -67,17 +67,12 @@ def take(scenario: str, out: Path, planner: str = "mpc", video: bool = False, fp
 def add_modifier_scores(m: dict, log: Path, scenario: str) -> None:
     """Put ``modifier_agreement`` and the false modifier activations of the take's log into ``m``."""
     from .log import read_topics
-    from .metrics import modifier_agreement, scenario_expected_modifiers
+    from .metrics import modifier_fields, scenario_expected_modifiers
 
     expected = scenario_expected_modifiers(scenario)
     if expected is None or not log.exists():
         return
-    mods = modifier_agreement(read_topics(log, ["/director/shot"]).get("/director/shot", []), expected,
-                              m["duration_s"])
-    m["modifier_agreement"] = {k: mods[k] for k in ("framing", "angle", "combined")}
-    m["false_modifier_activations"] = mods["false_activations"]
-    m["false_modifier_activations_per_min"] = mods["false_activations_per_min"]
-    m["false_modifier_activation_list"] = mods["false"]
+    m.update(modifier_fields(read_topics(log, ["/director/shot"]).get("/director/shot", []), expected, m["duration_s"]))
 
 
 def _mods(m: dict) -> dict:

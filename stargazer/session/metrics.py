@@ -124,6 +124,16 @@ def modifier_agreement(shots: list[dict], expected: list, duration: float, step:
     return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in out.items()}
 
 
+def modifier_fields(shots: list[dict], expected: list, duration: float) -> dict:
+    """The ``metrics.json`` keys of :func:`modifier_agreement`: ``modifier_agreement``
+    (framing, angle, combined), ``false_modifier_activations``, ``..._per_min``, ``..._list``."""
+    mods = modifier_agreement(shots, expected, duration)
+    return {"modifier_agreement": {k: mods[k] for k in ("framing", "angle", "combined")},
+            "false_modifier_activations": mods["false_activations"],
+            "false_modifier_activations_per_min": mods["false_activations_per_min"],
+            "false_modifier_activation_list": mods["false"]}
+
+
 def scenario_expected_modifiers(scenario) -> list | None:
     """The expected ``(t0, t1, (framing, angle))`` of a scenario (a :class:`Scenario`, a bundled
     name or a path, e.g. a log's ``/session/meta`` ``scenario``), or None if it cannot be loaded."""
@@ -293,11 +303,7 @@ def compute_metrics(
         "peak_rss_mb": round(peak_rss_mb(), 1),
     }
     if expected_modifiers is not None:
-        mods = modifier_agreement(shots, expected_modifiers, duration)
-        out["modifier_agreement"] = {k: mods[k] for k in ("framing", "angle", "combined")}
-        out["false_modifier_activations"] = mods["false_activations"]
-        out["false_modifier_activations_per_min"] = mods["false_activations_per_min"]
-        out["false_modifier_activation_list"] = mods["false"]
+        out.update(modifier_fields(shots, expected_modifiers, duration))
     if extra:
         out.update(extra)
     return out
