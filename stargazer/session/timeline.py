@@ -97,8 +97,8 @@ def render_timeline(log: Any, out_png, keyframes_from=None, max_keyframes: int =
     keyframe row.  ``cuts`` (``[(t0, t1), ...]``, see :mod:`stargazer.session.cut`) adds an
     "Auto-cut" row marking the footage the cut removes.  ``expected_modifiers``
     (``[(t0, t1, (framing, angle))]``; by default the log's scenario's
-    ``expected_modifier_intervals()``) adds "Expected angle" and "Expected framing" rows above
-    what the take did, and the modifier agreement to the title.
+    ``expected_modifier_intervals()``) adds "Exp. angle" and "Exp. framing" rows above what the
+    take did, and to the title the modifier agreement and the false modifier activations.
     """
     import matplotlib
 
@@ -133,10 +133,10 @@ def render_timeline(log: Any, out_png, keyframes_from=None, max_keyframes: int =
         mod_agree = modifier_agreement(tracks.shot_msgs, expected_modifiers, t1) if tracks.shot_msgs else None
     rows.append(("Shot type", kinds, KIND_COLORS, 1.0))
     if exp_angle:
-        rows.append(("Expected angle", exp_angle, ANGLE_COLORS, 0.5))
+        rows.append(("Exp. angle", exp_angle, ANGLE_COLORS, 0.5))
     rows.append(("Camera angle", tracks.segments("angle"), ANGLE_COLORS, 0.8))
     if exp_framing:
-        rows.append(("Expected framing", exp_framing, FRAMING_COLORS, 0.5))
+        rows.append(("Exp. framing", exp_framing, FRAMING_COLORS, 0.5))
     rows += [("Framing", tracks.segments("framing"), FRAMING_COLORS, 0.8),
              ("Movement", tracks.segments("movement"), MOVEMENT_COLORS, 0.8)]
     events = tracks.cue_events()
@@ -193,7 +193,7 @@ def render_timeline(log: Any, out_png, keyframes_from=None, max_keyframes: int =
             for s in segs:
                 c = _color(pal, s.value)
                 ax.broken_barh([(s.t0, s.duration)], (y + 0.05, h - 0.1), facecolors=c, edgecolor="white", linewidth=0.6)
-                key = "Shot type" if label in ("Expected shot", "Shot type") else label.replace("Expected a", "Camera a").replace("Expected f", "F")
+                key = "Shot type" if label in ("Expected shot", "Shot type") else {"Exp. angle": "Camera angle", "Exp. framing": "Framing"}.get(label, label)
                 used[key][s.value] = c
                 if label in ("Expected shot", "Shot type") and s.duration > 0.06 * span:
                     ax.text(s.mid, yc, s.value, ha="center", va="center", fontsize=8, color="white", weight="bold",
@@ -270,10 +270,9 @@ def render_timeline(log: Any, out_png, keyframes_from=None, max_keyframes: int =
         parts.append(f"tree {Path(str(meta['tree'])).name}")
     parts.append(f"{span:.0f} s")
     if agree is not None:
-        parts.append(f"agreement with expected shots {100 * agree:.0f} %")
+        parts.append(f"shots {100 * agree:.0f} % as expected")
     if mod_agree is not None:
-        parts.append(f"framing {100 * mod_agree['framing']:.0f} %, angle {100 * mod_agree['angle']:.0f} % as expected, "
-                     f"{mod_agree['false_activations']} false modifier activations")
+        parts.append(f"modifiers {100 * mod_agree['combined']:.0f} %, {mod_agree['false_activations']} false")
     fig.text(left / W, 1 - 0.3 / H, "  \u00b7  ".join(parts), ha="left", va="center", fontsize=11, weight="bold")
     out = Path(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)
