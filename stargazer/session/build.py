@@ -60,8 +60,7 @@ def build_session(cfg: SessionConfig, source=None, *, backend=None, planner=None
         source = ScenarioSource(cfg.scenario_name or "smoke", seed=cfg.seed)
     source = as_source(source)
     if cfg.scenario_name is None:
-        scenario = getattr(source, "scenario", None)
-        cfg.scenario_name = scenario if isinstance(scenario, str) else source.name
+        cfg.scenario_name = source.scenario if isinstance(source.scenario, str) else source.name
     shots = None
     if director is None:
         from ..director.director import Director

@@ -55,7 +55,7 @@ from .controls import LiveControls
 from .outputs.foxglove import FoxgloveScene
 from .outputs.frames import Frames
 from .outputs.log import SessionLog, plain
-from .outputs.metrics import compute_metrics
+from .outputs.metrics import compute_metrics, scenario_expected_modifiers
 from .progress import Progress
 from .schedule import Schedule
 from .stages import as_backend, as_detector, as_director, as_monitor, as_planner, as_source
@@ -513,7 +513,8 @@ class Session:
                              "clock_skips": self._skips, "skipped_s": round(self._skipped_s, 3),
                              "video_frames_dropped": self.frames.dropped}
         self.metrics = compute_metrics(self.records, duration=t_end, wall_s=wall, limits=stream.counts,
-                                       settle_tolerance=cfg.settle_tolerance, extra=extra)
+                                       settle_tolerance=cfg.settle_tolerance, extra=extra,
+                                       expected_modifiers=scenario_expected_modifiers(self.source.scenario))
         self._emit("/session/event", {"t": t_end, "kind": "end", "message": f"session ended after {t_end:.2f} s"})
         self.log.close()
         outputs["metrics"].write_text(json.dumps(plain(self.metrics), indent=2) + "\n")

@@ -41,6 +41,8 @@ class InstructorSource(Protocol):
     provides_cues: bool = False
     #: counters for metrics.json (``source_stats``)
     stats: dict = {}
+    #: the scenario the take follows (a Scenario, or its name), for the expected shots and modifiers
+    scenario = None
 
     def poll(self, t: float) -> list:
         """The frames (``InstructorState``) that arrived up to ``t``, oldest first."""
@@ -162,7 +164,7 @@ def _none(self, *a, **k):
 
 def as_source(src):
     return _adapt(src, "InstructorSource", {"name": "?", "duration": None, "live": False, "provides_cues": False,
-                                          "stats": {}, "cues_at": _none, "truth": _none, "expected": _none,
+                                          "stats": {}, "scenario": None, "cues_at": _none, "truth": _none, "expected": _none,
                                           "sensor_model": _none, "rebase": _none, "close": _none})
 
 
