@@ -128,3 +128,44 @@ def test_the_same_tree_again_keeps_the_statuses_and_a_new_tree_clears_them(mon):
     mon.publish("tree", {"name": "root2", "type": "Sequence", "children": []})
     s = httpx.get(mon.url + "state").json()
     assert s["tree"]["name"] == "root2" and s["statuses"] == {}
+
+
+def test_the_sensing_camera_picture_is_served_beside_the_robot_camera(mon):
+    assert httpx.get(mon.url + "sensing.jpg").status_code == 204  # not a camera take (yet)
+    img = np.zeros((48, 64, 3), np.uint8)
+    img[:, :32] = (250, 20, 20)  # red left half, RGB
+    mon.publish("sensing", img)
+    r = httpx.get(mon.url + "sensing.jpg")
+    assert r.status_code == 200 and r.content[:2] == b"\xff\xd8"
+    import cv2
+
+    back = cv2.cvtColor(cv2.imdecode(np.frombuffer(r.content, np.uint8), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+    assert back[24, 10, 0] > 200 and back[24, 50, 0] < 60  # the sensing picture, not the robot camera's
+    assert httpx.get(mon.url + "frame.jpg").status_code == 204
+    assert httpx.get(mon.url + "state").json()["sensing_index"] == 1
+
+
+def test_a_camera_take_shows_what_its_camera_senses_on_the_monitor(tmp_path):
+    """The session sends the source's preview (the sensed skeleton drawn on its picture) to the monitor."""
+    from stargazer.session import ScenarioSource, SessionConfig, build_session
+
+    class Seeing(ScenarioSource):
+        def preview(self):
+            return np.full((48, 64, 3), 77, np.uint8)
+
+    class Recording:
+        wants_frames = True
+
+        def __init__(self):
+            self.got = []
+
+        def publish(self, kind, data):
+            self.got.append(kind)
+
+        def controls(self):
+            return []
+
+    rec = Recording()
+    cfg = SessionConfig(out=tmp_path, video=False, duration=2.0, timeline=False, progress=False, fps=15.0)
+    build_session(cfg, source=Seeing("smoke"), monitor=rec).run()
+    assert rec.got.count("sensing") == pytest.approx(2.0 * 15 / 3, abs=1)  # a third of the video rate

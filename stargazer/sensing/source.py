@@ -305,6 +305,16 @@ class CameraInstructorSource:
             d["failed"] = self.failed
         return d
 
+    def preview(self):
+        """The newest processed frame with the sensed skeleton and hand landmarks drawn on, or None."""
+        latest = self.latest
+        if latest is None:
+            return None
+        from .draw import draw_detection
+
+        rgb, det = latest
+        return draw_detection(rgb, det)
+
     def close(self) -> None:
         atexit.unregister(self.close)
         self._stop.set()

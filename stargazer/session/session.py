@@ -322,6 +322,21 @@ class Session:
                 "point_left": bool(c is not None and c.flag("point_left")),
                 "point_right": bool(c is not None and c.flag("point_right"))}
 
+    def _publish_sensing(self, t: float) -> None:
+        """The sensing camera's picture, what it sensed drawn on, for the monitor (a third of the video rate)."""
+        try:
+            img = self.source.preview()
+            if img is None:
+                return
+            import cv2
+
+            ok, jpg = cv2.imencode(".jpg", cv2.cvtColor(np.ascontiguousarray(img, np.uint8), cv2.COLOR_RGB2BGR),
+                                   [cv2.IMWRITE_JPEG_QUALITY, 70])
+            if ok:
+                self._publish("sensing", jpg.tobytes())
+        except Exception as err:  # a preview never stops the take
+            self._fault(t, "sensing preview", err)
+
     def _publish_tree(self) -> None:
         if self.monitor is None:
             return
@@ -442,6 +457,8 @@ class Session:
                                             count=self._skips)
                     wall = time.perf_counter() - wall0
                     bar.update(t, note=f"{t / wall:.1f}x real time" if wall > 0 else "")
+                if sched.frame(i) and self.monitor is not None and self.monitor.wants_frames and sched.frames % 3 == 1:
+                    self._publish_sensing(t)
                 if sched.frame(i):
                     # a live take keeps the wall clock: the pictures give, never the control loop or the cues
                     behind = paced and (time.perf_counter() - wall0) - t > frame_budget

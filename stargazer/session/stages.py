@@ -68,6 +68,10 @@ class InstructorSource(Protocol):
         """Session time ``t`` is now again (after a pause): a live source re-anchors its stamps."""
         return None
 
+    def preview(self):
+        """The sensing camera's latest picture with what was sensed drawn on (RGB), or None."""
+        return None
+
     def close(self) -> None:
         return None
 
@@ -165,7 +169,7 @@ def _none(self, *a, **k):
 def as_source(src):
     return _adapt(src, "InstructorSource", {"name": "?", "duration": None, "live": False, "provides_cues": False,
                                           "stats": {}, "scenario": None, "cues_at": _none, "truth": _none, "expected": _none,
-                                          "sensor_model": _none, "rebase": _none, "close": _none})
+                                          "sensor_model": _none, "rebase": _none, "preview": _none, "close": _none})
 
 
 class _PositionlessDetector(_Adapter):

@@ -22,7 +22,8 @@ with live node statuses, the blackboard and a strip of recent cues, and has butt
 step one tick, inject a cue (name + duration) and reload the tree.
 
 HTTP interface: ``GET /`` the page, ``GET /state`` everything as JSON, ``GET /events`` the SSE
-stream (``event: <kind>``, JSON ``data``), ``GET /frame.jpg`` the latest frame (204 before the
+stream (``event: <kind>``, JSON ``data``), ``GET /sensing.jpg`` the sensing camera's latest picture
+with the sensed skeleton and hand landmarks drawn on (a camera take; 204 before the first), ``GET /frame.jpg`` the latest frame (204 before the
 first), ``POST /control`` a JSON control (``Content-Type: application/json``; 400 with a
 message if malformed, 403 for requests from other web sites, whose pages must not steer the
 robot; only 127.0.0.1/localhost Host headers are served, against DNS rebinding).
@@ -64,7 +65,7 @@ STATIC = Path(__file__).with_name("static")
 CONTROL_KINDS = ("pause", "resume", "step", "inject", "reload")
 
 #: kinds ``publish`` accepts
-PUBLISH_KINDS = ("tick", "shot", "cues", "tree", "frame", "event")
+PUBLISH_KINDS = ("tick", "shot", "cues", "tree", "frame", "sensing", "event")
 
 #: flags shown on the recent-cues strip (rising edges)
 CUE_FLAGS = ("raise_hand", "point_left", "point_right", "two_hand_point", "sweep", "hand_hidden",
@@ -186,6 +187,8 @@ class MonitorServer:
         self._events: deque[dict] = deque(maxlen=50)
         self._frame: bytes | None = None
         self._frame_index = 0
+        self._sensing: bytes | None = None
+        self._sensing_index = 0
         self._paused = False
         self.counts = {k: 0 for k in PUBLISH_KINDS}
 
@@ -272,8 +275,8 @@ class MonitorServer:
             raise ValueError(f"unknown monitor kind {kind!r}; one of {', '.join(PUBLISH_KINDS)}")
         with self._lock:
             self.counts[kind] += 1
-        if kind == "frame":
-            self._publish_frame(data)
+        if kind in ("frame", "sensing"):
+            self._publish_frame(data, kind)
             return
         data = _jsonable(data if isinstance(data, dict) else {"value": data})
         with self._lock:
@@ -308,7 +311,8 @@ class MonitorServer:
                 msg = data
         self._broadcast(kind, msg)
 
-    def _publish_frame(self, data: Any) -> None:
+    def _publish_frame(self, data: Any, kind: str = "frame") -> None:
+        """``frame``: the robot camera's picture; ``sensing``: the sensing camera's, with what it sees drawn on."""
         if not isinstance(data, (bytes, bytearray, memoryview)):
             import cv2
             import numpy as np
@@ -322,10 +326,15 @@ class MonitorServer:
                 raise ValueError("monitor frame: JPEG encoding failed")
             data = jpg.tobytes()
         with self._lock:
-            self._frame = bytes(data)
-            self._frame_index += 1
-            idx = self._frame_index
-        self._broadcast("frame", {"index": idx})
+            if kind == "sensing":
+                self._sensing = bytes(data)
+                self._sensing_index += 1
+                idx = self._sensing_index
+            else:
+                self._frame = bytes(data)
+                self._frame_index += 1
+                idx = self._frame_index
+        self._broadcast(kind, {"index": idx})
 
     def controls(self) -> list[Control]:
         """The controls sent since the last call, oldest first."""
@@ -343,6 +352,7 @@ class MonitorServer:
                 "tree": self._tree, "statuses": dict(self._statuses), "blackboard": dict(self._blackboard),
                 "tick_t": self._tick_t, "shot": self._shot, "flags": {k: v for k, v in self._flags.items() if v},
                 "cue_log": list(self._cue_log), "events": list(self._events), "frame_index": self._frame_index,
+                "sensing_index": self._sensing_index,
                 "paused": self._paused, "cue_names": list(FLAGS), "seq": self._seq,
             }
 
@@ -424,6 +434,13 @@ class MonitorServer:
                 return Response(status_code=204)
             return Response(data, media_type="image/jpeg", headers={"Cache-Control": "no-store"})
 
+        async def sensing(request: Request):
+            with self._lock:
+                data = self._sensing
+            if data is None:
+                return Response(status_code=204)
+            return Response(data, media_type="image/jpeg", headers={"Cache-Control": "no-store"})
+
         async def control(request: Request):
             # only this page may send controls: JSON bodies need a CORS preflight we never grant,
             # and a browser's Origin header must be this server (no cross-site requests)
@@ -469,6 +486,7 @@ class MonitorServer:
             Route("/", index),
             Route("/state", state),
             Route("/frame.jpg", frame),
+            Route("/sensing.jpg", sensing),
             Route("/control", control, methods=["POST"]),
             Route("/events", events),
             Mount("/static", app=StaticFiles(directory=str(STATIC)), name="static"),

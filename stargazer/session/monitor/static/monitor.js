@@ -236,6 +236,23 @@
     img.src = "/frame.jpg?i=" + target;
   }
 
+  // the sensing camera (a camera take): the instructor as sensed, skeleton and hand landmarks drawn on
+  function wantSensing(index) {
+    st.sensingWanted = Math.max(st.sensingWanted || 0, index);
+    if (st.sensingLoading || st.sensingWanted <= (st.sensingShown || 0)) return;
+    st.sensingLoading = true;
+    const target = st.sensingWanted;
+    const img = $("sensing");
+    img.onload = () => {
+      st.sensingLoading = false; st.sensingShown = target;
+      img.dataset.index = target;
+      $("sensing-panel").hidden = false;
+      wantSensing(st.sensingWanted);
+    };
+    img.onerror = () => { st.sensingLoading = false; };
+    img.src = "/sensing.jpg?i=" + target;
+  }
+
   // ------------------------------------------------------------------ events
   function logEvent(text, t) {
     const li = document.createElement("li");
@@ -282,6 +299,7 @@
     }
     for (const e of s.events || []) logEvent(`${e.kind}: ${e.message}`, e.t);
     if (s.frame_index) wantFrame(s.frame_index);
+    if (s.sensing_index) wantSensing(s.sensing_index);
     drawCues();
   }
 
@@ -304,6 +322,7 @@
     on("shot", (d) => { setShot(d); logEvent(`shot ${d.shot} (${d.kind})` + (d.cue ? ` on ${d.cue}` : ""), d.t); });
     on("cues", (d) => { setPointing(d.flags || {}); noteFlags(d.t, d.flags || {}); setClock(d.t); });
     on("frame", (d) => wantFrame(d.index));
+    on("sensing", (d) => wantSensing(d.index));
     on("event", (d) => logEvent(`${d.kind}: ${d.message}`, d.t));
     on("control", (d) => { setPaused(d.paused); });
     on("bye", () => { es.close(); $("conn").className = "conn off"; $("conn").textContent = "session ended"; });
