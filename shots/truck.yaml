@@ -3,8 +3,8 @@
 kind: truck
 description: sideways move along the finger's sweep
 subject:
-  point: pointing_focus
-  fallback: pointing_tip
+  point: pointing_aim      # the paper's point beyond the fingertip, every frame (pointing_focus stays on
+  fallback: pointing_tip   # what the finger pointed at while it holds still)
   size: 0.12 m
 framing:
   fraction: 0.5

@@ -18,12 +18,12 @@ class KeywordIntent:
         return "tight" if "closer" in text else ("high" if "top" in text else "none")
 
 
-def run(text, tmp_path, sensor=None, seed=0, mutate=None):
+def run(text, tmp_path, sensor=None, seed=0, mutate=None, params=None):
     p = tmp_path / "s.yaml"
     p.write_text(text)
     sc = Scenario.load(p)
     sim = SimulatedInstructor(sc, sensor=sensor or SensorModel(), seed=seed)
-    det = CueDetector(intent_classifier=KeywordIntent())
+    det = CueDetector(params, intent_classifier=KeywordIntent(), scene=sc.scene)
     out = []
     for f in sim.sense(sc.duration):
         if mutate:
@@ -47,7 +47,7 @@ SIDE = {"left": "right", "right": "left"}
 def test_pointing_per_hand_and_focus(tmp_path, hand):
     y = -0.2 if hand == "left" else 0.2
     sc, cues = run(f"""
-props: {{cup: [1.22, {y}, 0.03]}}
+props: {{cup: {{at: [1.22, {y}], shape: cylinder, size: [0.08, 0.06], colour: blue}}}}
 timeline:
   - do: work
     duration: 4
@@ -66,6 +66,7 @@ timeline:
     assert all(c.value("pointing_side") == hand for c in during)
     focus = np.array([c.point("pointing_focus") for c in during])
     assert np.linalg.norm(focus.mean(axis=0) - sc.props["cup"]) < 0.04
+    assert all(c.value("pointing_prop") == "cup" for c in during)  # the ray meets the cup: its centre
     assert not any(c.flag("point") for c in cues if c.t < a.start or c.t > a.end + 0.6)
     latency = first_on(cues, f"point_{hand}", a.start) - a.start
     assert latency < a.args["reach"] + 0.3

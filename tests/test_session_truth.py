@@ -37,11 +37,28 @@ def test_hands_mid_moves_by_the_fingertips_sensing_error():
 def test_offsets_and_derived_points_keep_their_offset():
     off = np.array([0.0, 0.0, -0.1])
     cues = _cues(head=HEAD + ERR, eyes=HEAD + ERR + [0.08, 0, -0.04], fingertip_right=R + ERR,
-                 pointing_focus=R + ERR + [-0.12, 0, 0])
+                 pointing_aim=R + ERR + [-0.12, 0, 0])
     np.testing.assert_allclose(true_subject(_req(HEAD + ERR + [0.08, 0, -0.04], "point:eyes"), cues, _truth()),
                                HEAD + [0.08, 0, -0.04])
-    np.testing.assert_allclose(true_subject(_req(R + ERR + [-0.12, 0, 0] + off, "point:pointing_focus"), cues,
+    np.testing.assert_allclose(true_subject(_req(R + ERR + [-0.12, 0, 0] + off, "point:pointing_aim"), cues,
                                             _truth()), R + [-0.12, 0, 0] + off)
+
+
+def test_pointing_focus_is_scored_against_what_the_true_finger_points_at():
+    from stargazer.robot.scene import Prop, Scene
+
+    cup = Prop.on_table("cup", "cylinder", (0.08, 0.06), (1.10, -0.05), (0.2, 0.3, 0.8, 1))
+    wrist = R + [0.12, 0.0, 0.03]  # the finger points down the bench, -x and down, at the cup
+    truth = InstructorState(t=1.0, joints={"hand_tip_right": R, "wrist_right": wrist})
+    sensed = np.array([1.25, 0.0, 0.0])  # wherever the sensed ray went
+    cues = Cues(t=1.0, points={"pointing_focus": sensed}, values={"pointing_side": "right"})
+    req = _req(sensed, "point:pointing_focus")
+    np.testing.assert_allclose(true_subject(req, cues, truth, scene=Scene.of([cup])), cup.center)
+    # no prop on the ray's way: the table point it meets (default scene: the bare table)
+    s = R[2] / 0.03 * 0.12  # horizontal run down to the table top
+    np.testing.assert_allclose(true_subject(req, cues, truth), R + [-s, 0.0, -R[2]], atol=1e-9)
+    # the paper's point in the air is that far from what was pointed at
+    assert np.linalg.norm(true_subject(req, cues, truth) - (R + [-0.12, 0, -0.03])) > 0.2
 
 
 @pytest.mark.parametrize("source, expect", [("prop:mug", "same"), ("fixed", "same"), ("point:unknown", None),

@@ -51,7 +51,11 @@ POINTS: dict[str, str] = {
     "head": "the head joint (proxy for the face)",
     "eyes": "estimated eye position (head lowered slightly)",
     "hands_mid": "midpoint of both hand tips",
-    "pointing_focus": "ahead of the pointing fingertip along wrist -> tip",
+    "pointing_focus": "what the pointing finger's ray (wrist -> tip) meets: a prop's centre or a table point; "
+                      "the paper's point 0.12 m beyond the fingertip when it meets nothing (detectors.yaml "
+                      "pointing.focus)",
+    "pointing_aim": "the paper's pointing focus: 0.12 m beyond the pointing fingertip along wrist -> tip, every "
+                    "frame (the truck follows it)",
     "fingertip_left": "left hand tip",
     "fingertip_right": "right hand tip",
     "fingertip_mid": "midpoint of both hand tips (two-hand pointing)",
@@ -68,6 +72,7 @@ VALUES: dict[str, str] = {
     "pointing_confidence_left": "classifier confidence, 0..1",
     "pointing_confidence_right": "classifier confidence, 0..1",
     "pointing_side": "'left' or 'right': the hand whose pointing focus is reported",
+    "pointing_prop": "name of the prop the pointing ray meets (absent: the table or nothing)",
 }
 
 

@@ -11,7 +11,14 @@ its state::
     p.update(state)        # {'left': False, 'right': True}
     p.confidence["right"]  # this frame's classifier output (None if the hand was not seen)
 
-    focus = pointing_focus(tip, wrist, 0.12)   # 12 cm beyond the tip along wrist -> tip
+    focus = pointing_focus(tip, wrist, 0.12)   # the paper's: 12 cm beyond the tip along wrist -> tip
+
+    f = PointingFocus(scene)                   # what the finger's ray meets (stargazer.robot.scene.Scene)
+    f.update(t, "right", tip, wrist)           # a prop's centre or a table point; the paper's point
+    f.prop                                     # 'bricks' (None: the table, or nothing was met)
+
+When the wrist drops out the ray keeps the last finger direction from the fingertip; when the
+fingertip drops out too the last focus is held ``hold_s`` (the point cue is still on).
 """
 
 from __future__ import annotations
@@ -31,6 +38,111 @@ def pointing_focus(tip: np.ndarray, wrist: np.ndarray, distance: float) -> np.nd
     if n < 1e-4:
         return None
     return np.asarray(tip, float) + distance * d / n
+
+
+def ray_focus(tip, wrist, scene, distance: float = 0.12, max_range: float = 1.5, margin: float = 0.03,
+              direction=None, prefer: str | None = None):
+    """What the ray from ``tip`` along ``tip - wrist`` (or ``direction``) meets in ``scene``: ``(point,
+    prop)``, the paper's :func:`pointing_focus` and None when it meets nothing (or cannot be told).
+
+    ``prefer`` names a prop that counts as hit with twice the margin (the one hit last frame), so
+    sensor noise at a prop's edge does not flip the focus between the prop and the table behind it.
+    """
+    tip = np.asarray(tip, float)
+    d = np.asarray(direction, float) if direction is not None else tip - np.asarray(wrist, float)
+    n = float(np.linalg.norm(d))
+    if n < 1e-4 or not np.all(np.isfinite(d)):
+        return None, None
+    d = d / n
+    if scene is not None:
+        if prefer is not None and prefer in scene.props:
+            s = scene.props[prefer].hit(tip, d, 2 * margin)
+            if s is not None and s <= max_range:
+                return scene.props[prefer].center.copy(), prefer
+        hit = scene.raycast(tip, d, max_range, margin)
+        if hit is not None:
+            return hit.point, hit.prop
+    return tip + distance * d, None
+
+
+class PointingFocus:
+    """The pointing focus of the hand that points, over frames (``mode`` 'ray' or 'paper')."""
+
+    def __init__(self, scene=None, mode: str = "ray", distance: float = 0.12, max_range: float = 1.5,
+                 margin: float = 0.03, hold_s: float = 1.5, smooth_s: float = 0.1, still_speed: float = 0.15):
+        if mode not in ("ray", "paper"):
+            raise ValueError(f"unknown pointing focus mode {mode!r} (ray or paper)")
+        self.scene = scene
+        self.mode, self.distance, self.max_range, self.margin = mode, distance, max_range, margin
+        #: hold the last focus this long when wrist and fingertip are both lost
+        self.hold_s = hold_s
+        #: time constant of the finger direction's smoothing (s; 0 = none)
+        self.smooth_s = smooth_s
+        #: once a focus is found, it moves only while the fingertip is slower than this (m/s, over
+        #: 0.2 s): a hand pulling back out of a point (still in the pose) sweeps its ray across the
+        #: bench, and that is not what it pointed at
+        self.still_speed = still_speed
+        self.reset()
+
+    def reset(self) -> None:
+        self.side: str | None = None
+        self.direction: np.ndarray | None = None
+        self.point: np.ndarray | None = None
+        self.prop: str | None = None
+        self._t: float | None = None
+        self._t_point = -np.inf
+        self._tips: deque = deque()
+        self._still = False  # a focus was found while the fingertip held still
+        #: the paper's point (``distance`` beyond the tip), updated every frame (the truck follows it)
+        self.aim: np.ndarray | None = None
+
+    def _tip_speed(self, t: float, tip) -> float:
+        tr = self._tips
+        tr.append((t, np.asarray(tip, float)))
+        while len(tr) > 2 and tr[1][0] <= t - 0.2:
+            tr.popleft()
+        span = tr[-1][0] - tr[0][0]
+        return float(np.linalg.norm(tr[-1][1] - tr[0][1])) / span if span >= 0.1 else 0.0
+
+    def update(self, t: float, side: str | None, tip, wrist) -> np.ndarray | None:
+        """The focus at ``t`` for the pointing ``side`` (None: nobody points, which resets)."""
+        if side is None:
+            self.reset()
+            return None
+        if side != self.side:
+            self.reset()
+            self.side = side
+        if tip is not None and wrist is not None:
+            d = np.asarray(tip, float) - np.asarray(wrist, float)
+            n = float(np.linalg.norm(d))
+            if n > 1e-4 and np.all(np.isfinite(d)):
+                d = d / n
+                if self.direction is not None and self.smooth_s > 0 and self._t is not None:
+                    a = 1.0 - np.exp(-max(0.0, t - self._t) / self.smooth_s)
+                    d = self.direction + a * (d - self.direction)
+                    d = d / max(float(np.linalg.norm(d)), 1e-9)
+                self.direction = d
+        self._t = t
+        if tip is None or self.direction is None:  # nothing to cast from: hold the last focus
+            self.aim = None
+            if self.point is not None and t - self._t_point <= self.hold_s:
+                return self.point
+            self.point, self.prop = None, None
+            return None
+        self.aim = pointing_focus(tip, np.asarray(tip, float) - self.direction, self.distance)
+        moving = self._tip_speed(t, tip) > self.still_speed
+        if self.mode == "ray" and moving and self._still:
+            self._t_point = t  # a moving hand: the last still focus stands
+            return self.point
+        self._still = self._still or not moving
+        if self.mode == "paper":
+            point, prop = pointing_focus(tip, np.asarray(tip, float) - self.direction, self.distance), None
+        else:
+            point, prop = ray_focus(tip, None, self.scene, self.distance, self.max_range, self.margin,
+                                    direction=self.direction, prefer=self.prop)
+        if point is not None:
+            self.point, self.prop, self._t_point = point, prop, t
+        return self.point
 
 
 def valid_landmarks(lm) -> np.ndarray | None:

@@ -6,6 +6,7 @@ and assembles one :class:`~stargazer.cues.cueset.Cues` (vocabulary in ``cueset.p
 
     det = CueDetector()                        # parameters from detectors.yaml
     det = CueDetector(params="tuned.yaml")     # a user file overrides any subset (located errors)
+    det = CueDetector(scene=scenario.scene)    # props the pointing ray can meet (default: the bare table)
     for state in frames:
         cues = det.update(state)               # optional: camera_position=[x, y, z] for facing_camera
         cues.flag("point_right"), cues.point("pointing_focus"), cues.value("hands_spread")
@@ -26,7 +27,7 @@ import numpy as np
 from .cueset import Cues
 from .detect_body import Facing, Torso
 from .detect_hands import HandSpread, HandTracker, HiddenHand, RaiseHand, finite_joint
-from .detect_pointing import Pointing, Sweep, pointing_focus
+from .detect_pointing import Pointing, PointingFocus, Sweep
 from .detect_speech import SpeechIntents
 from .params import DetectorParams
 from .state import SIDES, InstructorState
@@ -34,9 +35,18 @@ from .state import SIDES, InstructorState
 
 class CueDetector:
     def __init__(self, params: str | Path | Mapping | DetectorParams | None = None, *,
-                 pointing_classifier=None, intent_classifier=None):
+                 pointing_classifier=None, intent_classifier=None, scene=None):
         p = params if isinstance(params, DetectorParams) else DetectorParams.load(params)
         self.params = p
+        if scene is None:
+            from ..robot.scene import EMPTY_SCENE
+
+            scene = EMPTY_SCENE
+        #: what the pointing ray can meet (:class:`stargazer.robot.scene.Scene`)
+        self.scene = scene
+        self.focus = PointingFocus(scene, p.pointing.focus, p.pointing.focus_distance, p.pointing.ray_range,
+                                   p.pointing.ray_margin, p.pointing.focus_hold_s,
+                                   still_speed=p.pointing.ray_still_speed)
         self.hands = HandTracker(p.hands.hold_missing_s)
         self.spread = HandSpread(p.hands.window_s, p.hands.spread_min, p.hands.spread_max, p.hands.spread_default)
         self.torso = Torso(p.torso.time_constant_s, p.torso.min_shoulder_width)
@@ -136,15 +146,19 @@ class CueDetector:
         flags["point"] = pointing["left"] or pointing["right"]
         flags["two_hand_point"] = pointing["left"] and pointing["right"]
         active = [s for s in SIDES if pointing[s]]
-        if active:
-            side = max(active, key=lambda s: self.pointing.started[s])
+        side = max(active, key=lambda s: self.pointing.started[s]) if active else None
+        focus = self.focus.update(t, side, None if side is None else tips[side],
+                                  None if side is None else wrists[side])
+        if side is not None:
             values["pointing_side"] = side
             if tips[side] is not None:
                 points["pointing_tip"] = tips[side]
-                if wrists[side] is not None:
-                    f = pointing_focus(tips[side], wrists[side], p.pointing.focus_distance)
-                    if f is not None:
-                        points["pointing_focus"] = f
+            if self.focus.aim is not None:
+                points["pointing_aim"] = self.focus.aim.copy()
+            if focus is not None:
+                points["pointing_focus"] = focus.copy()
+                if self.focus.prop is not None:
+                    values["pointing_prop"] = self.focus.prop
         # a sweep starts only on frames the classifier itself calls pointing (not on the filter's
         # hold while a hand relaxes out of the pose and pulls back)
         firm = {s: (self.pointing.confidence[s] or 0.0) >= p.pointing.threshold for s in SIDES}

@@ -19,7 +19,15 @@ pointing:
   on_frames: 3             # consecutive pointing frames to switch on (prototype: about 7)
   off_frames: 4            # consecutive non-pointing frames to switch off (prototype: about 10)
   hold_missing_s: 0.25     # landmarks lost for less than this keep the state
-  focus_distance: 0.12     # pointing focus: this far beyond the fingertip along wrist -> tip
+  focus: ray               # pointing_focus: 'ray' = what the wrist -> tip ray meets (a prop's centre or the
+                           # table top), the paper's point below when it meets nothing; 'paper' = always
+                           # the paper's point (focus_distance beyond the fingertip)
+  focus_distance: 0.12     # the paper's focus: this far beyond the fingertip along wrist -> tip
+  ray_range: 1.5           # the ray looks this far from the fingertip (m)
+  ray_margin: 0.03         # a prop grown by this on every side counts as hit (sensor noise on the finger)
+  ray_still_speed: 0.15    # the ray's focus moves only while the fingertip is slower than this (m/s): a hand
+                           # pulling back out of a point sweeps its ray across the bench
+  focus_hold_s: 1.5        # wrist and fingertip both lost while the point cue stays on: hold the last focus this long
 
 raise_hand:
   margin: 0.05             # hand tip this far above its shoulder

@@ -29,6 +29,8 @@ _FRACTIONS = {("pointing", "threshold"), ("pointing", "release_threshold"), ("sw
               ("sweep", "confirm_fraction")}
 #: keys that are [x, y, z]
 _POINTS = {("facing", "camera")}
+#: keys whose values are one of a few words
+_CHOICES = {("pointing", "focus"): ("ray", "paper")}
 #: keys that may be negative
 _SIGNED = {("raise_hand", "margin"), ("raise_hand", "release_margin")}
 
@@ -89,6 +91,9 @@ def _merge(data: dict, doc: Any, where: str) -> None:
 def _check(sec: str, key: str, v: Any) -> str | None:
     import math
 
+    if (sec, key) in _CHOICES:
+        words = _CHOICES[(sec, key)]
+        return None if v in words else f"must be one of {', '.join(words)}{did_you_mean(str(v), words)}"
     if (sec, key) in _POINTS:
         ok = isinstance(v, list) and len(v) == 3 and all(isinstance(x, (int, float)) and not isinstance(x, bool)
                                                           and math.isfinite(x) for x in v)

@@ -53,6 +53,9 @@ class InstructorState:
     #: side -> pointing confidence decided upstream (the prototype's MediaPipe sender sends
     #: only which hands point); used by the detectors when ``landmarks`` lacks that side
     pointing: Mapping[str, float] = field(default_factory=dict)
+    #: side -> what that hand really points at (a simulated instructor's ground truth, for
+    #: scoring; sensors never fill it)
+    targets: Mapping[str, np.ndarray] = field(default_factory=dict)
 
     def joint(self, name: str) -> np.ndarray | None:
         if name not in JOINTS:
@@ -70,6 +73,7 @@ class InstructorState:
                            for u in self.utterances],
             "image_size": list(self.image_size),
             **({"pointing": {k: float(v) for k, v in self.pointing.items()}} if self.pointing else {}),
+            **({"targets": {k: [float(x) for x in v] for k, v in self.targets.items()}} if self.targets else {}),
         }
 
     @classmethod
@@ -82,4 +86,5 @@ class InstructorState:
             utterances=tuple(Utterance(u["text"], u["start"], u["end"], u.get("intent")) for u in d.get("utterances", [])),
             image_size=tuple(d.get("image_size", (1280, 720))),
             pointing={k: float(v) for k, v in d.get("pointing", {}).items()},
+            targets={k: np.asarray(v, float) for k, v in d.get("targets", {}).items()},
         )

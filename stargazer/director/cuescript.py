@@ -38,7 +38,7 @@ from .context import PlannerFeedback
 from .language import parse_duration
 
 #: points present only while a hand points (unless a span gives them)
-POINTING_POINTS = ("pointing_focus", "pointing_tip")
+POINTING_POINTS = ("pointing_focus", "pointing_tip", "pointing_aim")
 EVENT_LENGTH = 0.3  # s an 'at:' event stays on (like the detectors' event flags)
 
 DEFAULT_POINTS = {
@@ -46,6 +46,7 @@ DEFAULT_POINTS = {
     "hands_mid": (1.40, 0.0, 0.15), "fingertip_left": (1.40, 0.15, 0.15),
     "fingertip_right": (1.40, -0.15, 0.15), "fingertip_mid": (1.40, 0.0, 0.15),
     "pointing_tip": (1.35, -0.15, 0.12), "pointing_focus": (1.25, -0.15, 0.08),
+    "pointing_aim": (1.25, -0.15, 0.08),
 }
 DEFAULT_VALUES: dict[str, Any] = {
     "hands_spread": 0.15, "torso_normal": (-1.0, 0.0), "sweep_direction": (0.0, 1.0), "sweep_speed": 0.0,

@@ -29,6 +29,7 @@ import numpy as np
 from stargazer.cues.state import InstructorState
 
 from . import scene
+from . import scene as scene_mod
 from .backend import BackendError, JointState
 from .kinematics import ARM_JOINTS, NEUTRAL_Q, PandaKinematics, default_kinematics, panda_urdf_text
 from .limits_check import SafetyGate
@@ -68,8 +69,11 @@ class PyBulletBackend:
     name = "pybullet"
 
     def __init__(self, render_size: tuple[int, int] = (640, 360), egl: bool = True, kin: PandaKinematics | None = None,
-                 near: float = 0.02, far: float = 10.0, dt: float = 0.001):
+                 near: float = 0.02, far: float = 10.0, dt: float = 0.001, scene: "scene_mod.Scene | None" = None):
         import pybullet as p
+
+        #: the props drawn on the bench (a scenario's ``Scenario.scene``; default the fixed set)
+        self.scene = scene if scene is not None else scene_mod.DEFAULT_SCENE
 
         self._p = p
         self.kin = kin or default_kinematics()
@@ -111,7 +115,7 @@ class PyBulletBackend:
         self._mount = self.kin.mount.transform().homogeneous
         self._build_workcell()
         self._avatar: dict[str, tuple[int, float]] = {}  # part -> (body id, length)
-        self._pose: dict[str, np.ndarray] = {k: v.copy() for k, v in scene.DEFAULT_POSE.items()}
+        self._pose: dict[str, np.ndarray] = {k: v.copy() for k, v in scene_mod.DEFAULT_POSE.items()}
         self._draw_avatar()
         if self.renderer == "egl":
             p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 1, physicsClientId=self._cid)
@@ -320,10 +324,13 @@ class PyBulletBackend:
         self._body(p.GEOM_BOX, {"halfExtents": [0.01, 3.0, 1.5]}, (0.85, 0.87, 0.9, 1), [2.4, 0.0, floor_z + 1.5])
         self._body(p.GEOM_CYLINDER, {"radius": 0.12, "length": -floor_z}, (0.2, 0.2, 0.22, 1), [0, 0, floor_z / 2 - 0.001])
         self.props: dict[str, int] = {}
-        for name, prop in scene.PROPS.items():
+        for name, prop in self.scene.props.items():
             if prop.shape == "box":
                 size = {"halfExtents": list(prop.size)}
                 shape = p.GEOM_BOX
+            elif prop.shape == "sphere":
+                size = {"radius": prop.size[0]}
+                shape = p.GEOM_SPHERE
             else:
                 size = {"radius": prop.size[0], "length": 2 * prop.size[1]}
                 shape = p.GEOM_CYLINDER

@@ -1,11 +1,21 @@
 """What stands in the simulated workcell: the workbench, props on it, and the instructor avatar.
 
-Pure geometry (no PyBullet import), so shots and tests can frame "a named prop"::
+Pure geometry (no PyBullet import), so shots and tests can frame "a named prop", and the
+pointing cue can find what a finger points at::
 
-    from stargazer.robot.scene import PROPS, prop_position, DEFAULT_POSE
+    from stargazer.robot.scene import PROPS, prop_position, DEFAULT_POSE, Scene, Prop
     prop_position("mug")          # array([x, y, z]): the prop's centre, robot base frame
     PROPS["box"].top              # centre of its top face
     DEFAULT_POSE["head"]          # where the avatar's head is before any InstructorState
+
+    scene = Scene.of([Prop.on_table("bricks", "box", (0.08, 0.06, 0.04), (1.2, 0.3), (0.8, 0.1, 0.1, 1))])
+    hit = scene.raycast(origin=[1.5, 0.3, 0.25], direction=[-0.6, 0.0, -0.45])
+    hit.point, hit.prop           # the prop's centre and 'bricks' (or a table point and None)
+
+:data:`DEFAULT_SCENE` is the fixed set the simulator drew before scenarios declared their own
+props (``lego_base``, ``lego_brick``, ``box``, ``mug``, ``screwdriver``); a scenario's scene is
+``Scenario.scene`` (``stargazer/sim/SCENARIOS.md``).  The table top (``TABLE``) belongs to every
+scene.
 
 The avatar is drawn from the skeleton joints of :mod:`stargazer.cues.state` (segments between
 joints, a head sphere, palms and an index finger from the palm to ``hand_tip_*``).  The
@@ -24,15 +34,41 @@ from stargazer.workcell import WORKCELL
 @dataclass(frozen=True)
 class Prop:
     name: str
-    shape: str  # "box" | "cylinder"
-    #: box: half extents (x, y, z); cylinder: (radius, half height)
+    shape: str  # "box" | "cylinder" | "sphere"
+    #: box: half extents (x, y, z); cylinder: (radius, half height); sphere: (radius,)
     size: tuple[float, ...]
     center: np.ndarray
     rgba: tuple[float, float, float, float]
 
+    @classmethod
+    def on_table(cls, name: str, shape: str, extent: tuple[float, ...], xy, rgba) -> "Prop":
+        """A prop standing on the table top at ``xy``; ``extent`` in full sizes (m): box (x, y, z),
+        cylinder (diameter, height), sphere (diameter,)."""
+        size = _half_size(shape, extent)
+        p = cls(name, shape, size, np.zeros(3), tuple(rgba))
+        return cls(name, shape, size, _on_table(float(xy[0]), float(xy[1]), p.half_height), tuple(rgba))
+
     @property
     def half_height(self) -> float:
-        return float(self.size[2] if self.shape == "box" else self.size[1])
+        return float({"box": lambda: self.size[2], "cylinder": lambda: self.size[1],
+                      "sphere": lambda: self.size[0]}[self.shape]())
+
+    def hit(self, origin: np.ndarray, direction: np.ndarray, margin: float = 0.0) -> float | None:
+        """Ray parameter ``s >= 0`` where ``origin + s * direction`` (unit) first meets the prop
+        grown by ``margin`` on every side; None when it misses."""
+        o = np.asarray(origin, float) - self.center
+        d = np.asarray(direction, float)
+        if self.shape == "sphere":
+            return _sphere_hit(o, d, self.size[0] + margin)
+        if self.shape == "box":
+            return _slab_hit(o, d, np.asarray(self.size, float) + margin)
+        r, hh = self.size[0] + margin, self.size[1] + margin
+        s_z = _slab_hit(o[2:], d[2:], np.array([hh]), interval=True)
+        s_r = _disc_interval(o[:2], d[:2], r)
+        if s_z is None or s_r is None:
+            return None
+        lo, hi = max(s_z[0], s_r[0], 0.0), min(s_z[1], s_r[1])
+        return lo if lo <= hi else None
 
     @property
     def top(self) -> np.ndarray:
@@ -41,6 +77,62 @@ class Prop:
 
 def _on_table(x: float, y: float, half_height: float) -> np.ndarray:
     return np.array([x, y, WORKCELL.table_z + half_height])
+
+
+SHAPES = ("box", "cylinder", "sphere")
+#: how many full sizes each shape takes (``Prop.on_table``, a scenario's ``size``)
+SHAPE_SIZES = {"box": 3, "cylinder": 2, "sphere": 1}
+
+
+def _half_size(shape: str, extent) -> tuple[float, ...]:
+    e = tuple(float(x) for x in extent)
+    if shape not in SHAPE_SIZES or len(e) != SHAPE_SIZES[shape]:
+        raise ValueError(f"a {shape} takes {SHAPE_SIZES.get(shape, '?')} sizes, got {len(e)}")
+    return tuple(x / 2 for x in e)
+
+
+def _slab_hit(o, d, half, interval: bool = False):
+    """Ray vs axis-aligned box centred at 0 (half extents ``half``): entry ``s`` (or the interval)."""
+    lo, hi = -np.inf, np.inf
+    for oi, di, h in zip(o, d, half):
+        if abs(di) < 1e-12:
+            if abs(oi) > h:
+                return None
+            continue
+        a, b = (-h - oi) / di, (h - oi) / di
+        lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
+    if interval:
+        return (lo, hi) if lo <= hi else None
+    if hi < max(lo, 0.0):
+        return None
+    return max(lo, 0.0)
+
+
+def _disc_interval(o2, d2, r):
+    """Ray (2-D part) vs the infinite vertical cylinder of radius ``r``: parameter interval."""
+    a = float(d2 @ d2)
+    c = float(o2 @ o2) - r * r
+    if a < 1e-12:
+        return (-np.inf, np.inf) if c <= 0 else None
+    b = float(o2 @ d2)
+    disc = b * b - a * c
+    if disc < 0:
+        return None
+    q = np.sqrt(disc)
+    return (-b - q) / a, (-b + q) / a
+
+
+def _sphere_hit(o, d, r):
+    b = float(o @ d)
+    c = float(o @ o) - r * r
+    disc = b * b - c
+    if disc < 0:
+        return None
+    q = np.sqrt(disc)
+    s0, s1 = -b - q, -b + q
+    if s1 < 0:
+        return None
+    return max(s0, 0.0)
 
 
 PROPS: dict[str, Prop] = {
@@ -72,6 +164,58 @@ class TableGeometry:
 
 
 TABLE = TableGeometry()
+
+
+@dataclass(frozen=True)
+class RayHit:
+    """What a ray met: ``point`` to frame (a prop's centre, or where it meets the table top),
+    ``prop`` the prop's name (None for the table) and ``distance`` along the ray (m)."""
+
+    point: np.ndarray
+    prop: str | None
+    distance: float
+
+
+@dataclass(frozen=True)
+class Scene:
+    """The table top and the props standing on it; what a pointing finger can point at."""
+
+    props: dict[str, Prop] = field(default_factory=dict)
+    table: TableGeometry = TABLE
+
+    @classmethod
+    def of(cls, props) -> "Scene":
+        return cls({p.name: p for p in props})
+
+    def raycast(self, origin, direction, max_range: float = 2.0, margin: float = 0.0) -> RayHit | None:
+        """The nearest prop (grown by ``margin``) or table-top point along the ray within
+        ``max_range``; None when the ray meets neither (it points into the air or off the bench)."""
+        o = np.asarray(origin, float)
+        d = np.asarray(direction, float)
+        n = float(np.linalg.norm(d))
+        if n < 1e-9 or not np.all(np.isfinite(o)) or not np.isfinite(n):
+            return None
+        d = d / n
+        best: RayHit | None = None
+        for p in self.props.values():
+            s = p.hit(o, d, margin)
+            if s is not None and s <= max_range and (best is None or s < best.distance):
+                best = RayHit(p.center.copy(), p.name, float(s))
+        top = float(self.table.center[2])
+        if d[2] < -1e-6 and o[2] > top:
+            s = (top - o[2]) / d[2]
+            q = o + s * d
+            hx, hy = self.table.size[0] / 2, self.table.size[1] / 2
+            inside = abs(q[0] - self.table.center[0]) <= hx and abs(q[1] - self.table.center[1]) <= hy
+            if inside and s <= max_range and (best is None or s < best.distance):
+                best = RayHit(q, None, float(s))
+        return best
+
+
+#: the props the simulator drew before scenarios declared theirs (shots' ``prop:`` default)
+DEFAULT_SCENE = Scene(PROPS)
+#: a bench with nothing on it: the pointing ray meets only the table top
+EMPTY_SCENE = Scene()
 
 
 def _home(dx: float, dy: float, dz: float) -> np.ndarray:

@@ -107,6 +107,10 @@ class SimulatedInstructor:
         self.hands = {s: _Track() for s in SIDES}
         self.tremor: dict[str, list[tuple[float, float, float, float]]] = {s: [] for s in SIDES}
         self._look: list[tuple[float, float]] = []
+        #: (t0, t1, side, target(t)): what a hand points at, for the truth (``InstructorState.targets``)
+        self._targets: list[tuple[float, float, str, object]] = []
+        #: (t0, t1, joints): joints the skeleton sensor does not see (``point`` with ``occlude``)
+        self.occlusions: list[tuple[float, float, tuple[str, ...]]] = []
         self._build()
         self._stream = self.sensor.stream(self, seed)
 
@@ -285,6 +289,12 @@ class SimulatedInstructor:
         self.tremor[s].append((a.onset, release, 0.003, 1.0))
         self._hold(s, max(a.onset, release))
         self.hands[s].add(self._rest(s, a.end + 0.3))
+        target = a.args["target"].copy()
+        self._targets.append((a.start, a.end + 0.3, s, lambda t, p=target: p))
+        occ = float(a.args.get("occlude", 0.0) or 0.0)
+        if occ > 0:  # the wrist hidden (a sleeve, the other arm) in the middle of the held point
+            mid = 0.5 * (a.onset + release)
+            self.occlusions.append((mid - occ / 2, mid + occ / 2, (f"wrist_{s}",)))
 
     def _do_sweep(self, a) -> None:
         s = a.args["hand"]
@@ -301,6 +311,9 @@ class SimulatedInstructor:
             self.hands[s].add(k)
         self.tremor[s].append((a.onset, t_sweep, 0.003, 1.0))
         self.hands[s].add(self._rest(s, a.end + 0.3))
+        p0, p1, ts = a.args["from"].copy(), a.args["to"].copy(), float(a.args["sweep_time"])
+        self._targets.append((a.start, a.end + 0.3, s,
+                              lambda t: p0 + min(1.0, max(0.0, (t - t_sweep) / max(ts, 1e-6))) * (p1 - p0)))
 
     def _do_present_two_hands(self, a) -> None:
         c = a.args["target"]
@@ -389,8 +402,9 @@ class SimulatedInstructor:
         head_dir = _unit((1 - w) * d_hands + w * d_cam)
         utts = tuple(Utterance(txt, s0, s1) for s0, s1, txt, _ in self.scenario.utterances() if t - 1 / 30 < s1 <= t)
         self._last_points = hand_pts
+        targets = {side: np.asarray(f(t), float) for t0, t1, side, f in self._targets if t0 <= t <= t1}
         return InstructorState(t=t, joints=joints, head_direction=head_dir, landmarks=lm, utterances=utts,
-                               image_size=self.webcam.size)
+                               image_size=self.webcam.size, targets=targets)
 
     @staticmethod
     def _over_table(p) -> bool:

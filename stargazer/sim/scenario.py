@@ -47,7 +47,8 @@ ACTIONS: dict[str, tuple[bool, dict[str, tuple[Any, Any]]]] = {
     "work": (True, {"duration": (_NUM, None), "region": ("target", "table"), "radius": (_NUM, 0.12),
                     "pose": (str, "grasp"), "speed": (_NUM, 0.25), "hands": (str, "both")}),
     "raise_hand": (True, {"hand": (str, "right"), "duration": (_NUM, 3.5), "reach": (_NUM, 1.2), "pose": (str, "open")}),
-    "point": (True, {"hand": (str, "right"), "target": ("target", None), "duration": (_NUM, 3.5), "reach": (_NUM, 0.8)}),
+    "point": (True, {"hand": (str, "right"), "target": ("target", None), "duration": (_NUM, 3.5), "reach": (_NUM, 0.8),
+                     "occlude": (_NUM, 0.0)}),
     "sweep": (True, {"hand": (str, "right"), "from": ("target", None), "to": ("target", None),
                      "hold": (_NUM, 1.2), "duration": (_NUM, None), "reach": (_NUM, 0.8)}),
     "present_two_hands": (True, {"target": ("target", None), "duration": (_NUM, 10.0), "reach": (_NUM, 1.0),
@@ -102,6 +103,9 @@ class Scenario:
     camera: np.ndarray = field(default_factory=lambda: np.array([0.55, 0.0, 0.45]))
     instructor_home: np.ndarray = field(default_factory=lambda: WORKCELL.instructor_home[:2].copy())
     path: str = "<scenario>"
+    #: the props that have a shape (``props: {NAME: {at, shape, size, colour}}``): drawn by the
+    #: simulator and met by the pointing ray; point-only props are places, not things
+    scene: Any = None
     _intervals: list = field(default_factory=list, repr=False)
     _mod_intervals: list = field(default_factory=list, repr=False)
 
@@ -134,7 +138,14 @@ class Scenario:
         if not isinstance(raw_props, (LocDict, dict)):
             problems.add(doc.value_loc("props"), "'props' must map names to [x, y, z] points")
             raw_props = {}
+        shaped: list = []
         for name, v in raw_props.items():
+            if isinstance(v, (LocDict, dict)):
+                prop = _prop(str(name), v, raw_props.value_loc(name), problems)
+                if prop is not None:
+                    shaped.append(prop)
+                    props[str(name)] = prop.center.copy()
+                continue
             pt = _point(v, raw_props.value_loc(name), problems, props=None)
             if pt is not None:
                 props[str(name)] = pt
@@ -180,9 +191,11 @@ class Scenario:
             actions.append(a)
         problems.raise_if_any()
         duration = max([cursor] + [a.end for a in actions])
+        from ..robot.scene import Scene
+
         sc = cls(name=str(doc.get("name", default_name)), description=str(doc.get("description", "")),
                  actions=actions, props=props, duration=float(duration), seed=int(seed), camera=camera,
-                 instructor_home=home, path=path)
+                 instructor_home=home, path=path, scene=Scene.of(shaped))
         sc._label()
         return sc
 
@@ -316,6 +329,67 @@ def _point(v, loc, problems, props, dims=3):
     what = "a prop name or " if props is not None else ""
     problems.add(loc, f"expected {what}a list of {dims} numbers, got {v!r}")
     return None
+
+
+#: colour names a prop may use (RGB, 0..1)
+COLOURS: dict[str, tuple[float, float, float]] = {
+    "red": (0.85, 0.12, 0.1), "green": (0.15, 0.6, 0.2), "blue": (0.15, 0.3, 0.85), "yellow": (0.95, 0.8, 0.1),
+    "orange": (0.95, 0.5, 0.1), "white": (0.93, 0.93, 0.93), "black": (0.08, 0.08, 0.08), "grey": (0.5, 0.5, 0.52),
+    "brown": (0.5, 0.33, 0.2), "wood": (0.72, 0.55, 0.35), "purple": (0.5, 0.2, 0.65), "pink": (0.95, 0.55, 0.7),
+}
+_PROP_FIELDS = ("at", "shape", "size", "colour")
+
+
+def _prop(name: str, v, loc, problems):
+    """``{at: [x, y] | [x, y, z], shape: box|cylinder|sphere, size: [...] m, colour: NAME | [r, g, b]}``."""
+    from ..robot.scene import SHAPE_SIZES, SHAPES, Prop
+
+    ok = True
+    for k in v:
+        if k not in _PROP_FIELDS:
+            problems.add(v.loc_of(k), f"unknown prop field '{k}'{did_you_mean(str(k), _PROP_FIELDS)}; "
+                         f"fields: {', '.join(_PROP_FIELDS)}")
+            ok = False
+    for k in ("at", "shape", "size"):
+        if k not in v:
+            problems.add(loc, f"prop '{name}' needs '{k}'")
+            ok = False
+    if not ok:
+        return None
+    shape = v["shape"]
+    if shape not in SHAPES:
+        problems.add(v.value_loc("shape"), f"unknown shape {shape!r}{did_you_mean(str(shape), SHAPES)}; "
+                     f"shapes: {', '.join(SHAPES)}")
+        return None
+    at = v["at"]
+    dims = 2 if isinstance(at, list) and len(at) == 2 else 3
+    xyz = _point(at, v.value_loc("at"), problems, props=None, dims=dims)
+    size = v["size"]
+    n = SHAPE_SIZES[shape]
+    what = {"box": "[x, y, z]", "cylinder": "[diameter, height]", "sphere": "[diameter]"}[shape]
+    if not (isinstance(size, list) and len(size) == n and all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                               and np.isfinite(x) and x > 0 for x in size)):
+        problems.add(v.value_loc("size"), f"a {shape}'s 'size' is {what}: {n} positive numbers (m), got {size!r}")
+        return None
+    colour = v.get("colour", "grey")
+    if isinstance(colour, str):
+        if colour not in COLOURS:
+            problems.add(v.value_loc("colour"), f"unknown colour {colour!r}{did_you_mean(colour, COLOURS)}; "
+                         f"use one of {', '.join(COLOURS)} or [r, g, b] in 0..1")
+            return None
+        rgb = COLOURS[colour]
+    elif (isinstance(colour, list) and len(colour) == 3
+          and all(isinstance(x, (int, float)) and not isinstance(x, bool) and 0 <= x <= 1 for x in colour)):
+        rgb = tuple(float(x) for x in colour)
+    else:
+        problems.add(v.value_loc("colour"), f"'colour' must be a colour name or [r, g, b] in 0..1, got {colour!r}")
+        return None
+    if xyz is None:
+        return None
+    prop = Prop.on_table(name, shape, tuple(float(x) for x in size), xyz[:2], (*rgb, 1.0))
+    if dims == 3:
+        prop = Prop(name, shape, prop.size, np.asarray(xyz, float), prop.rgba)
+    return prop
 
 
 def _action(entry, loc, problems, props, cursor) -> Action | None:

@@ -158,7 +158,10 @@ class SensorStream:
             s = truth.joints["shoulder_right"] - truth.joints["shoulder_left"]
             torso_f = np.array([-s[1], s[0], 0.0])  # chest forward = z x (right - left)
             torso_f /= max(np.linalg.norm(torso_f), 1e-9)
+        hidden = {j for t0, t1, js in getattr(self.instructor, "occlusions", ()) if t0 <= tc < t1 for j in js}
         for i, name in enumerate(JOINTS):
+            if name in hidden:
+                continue
             if starts[i] < m.joint_dropout:
                 self._down_until[name] = tc + lengths[i]
             if self._down_until.get(name, -1.0) > tc:

@@ -15,9 +15,14 @@ What is measured:
   against the sensed subject the planner framed; in a simulated take also
   ``framing_error_truth_p50/p95``, against where the subject really was (sensor noise and
   latency included: what the viewer sees);
+  ``framing_error_settled_p50/p95`` (and ``framing_error_truth_settled_p50/p95``) count only
+  the samples after the shot has settled (from ``settle_s`` after its change on; a shot that
+  never settles counts from ``SETTLE_TARGET_S`` on), and ``settle_s_p50/p95`` its entries;
 * ``transitions``: every shot change with the cue that caused it, ``latency_s`` from that
   cue's rising edge in ``/cues`` to the change, and ``settle_s`` from the change to the first
-  framing error within ``settle_tolerance``;
+  framing error within ``settle_tolerance``.  A change whose cue last rose before the previous
+  shot began (typically back into a shot that was left while its cue stayed on) is a
+  ``reentry``: its latency runs from the previous shot's start, not from that old edge;
 * ``agreement``: fraction of the take in which the active shot kind (or name) matches the
   scenario's expected shot (``/expected``);
 * ``planner``: solve time p50/p99, failures (status other than ``ok``);
@@ -36,6 +41,8 @@ from typing import Iterable, Mapping
 import numpy as np
 
 SETTLE_TOLERANCE = 0.05
+#: a shot that never settles is scored from this long after its change on
+SETTLE_TARGET_S = 0.8
 
 
 def _pct(values: Iterable[float], q: float) -> float | None:
@@ -111,38 +118,13 @@ def compute_metrics(
     duration = float(duration)
 
     intervals = shot_intervals(shots, duration)
-    # planner samples, grouped by the shot that was active
     ptimes = [float(p["t"]) for p in planner]
-    per_shot: dict[str, dict] = {}
-    per_kind: dict[str, dict] = {}
-    for t0, t1, rec in intervals:
-        for key, table in ((rec.get("shot", "?"), per_shot), (rec.get("kind", "?"), per_kind)):
-            e = table.setdefault(key, {"time_s": 0.0, "_err": [], "_truth": []})
-            e["time_s"] += t1 - t0
-            i0, i1 = bisect.bisect_left(ptimes, t0 - 1e-9), bisect.bisect_left(ptimes, t1 - 1e-9)
-            e["_err"].extend(planner[i].get("framing_error_actual") for i in range(i0, i1))
-            e["_truth"].extend(planner[i].get("framing_error_truth") for i in range(i0, i1))
-    for table in (per_shot, per_kind):
-        for e in table.values():
-            errs, truth = e.pop("_err"), e.pop("_truth")
-            e["time_s"] = round(e["time_s"], 4)
-            e["framing_error_p50"] = _pct(errs, 50)
-            e["framing_error_p95"] = _pct(errs, 95)
-            e["samples"] = sum(1 for x in errs if x is not None)
-            if any(x is not None for x in truth):  # a simulated take: against the true subject too
-                e["framing_error_truth_p50"] = _pct(truth, 50)
-                e["framing_error_truth_p95"] = _pct(truth, 95)
 
-    # transitions
-    edges = _rising_edges(cues)
-    transitions = []
+    # shot changes, each with the time it took to settle
     changes = [iv for k, iv in enumerate(intervals) if k == 0 or iv[2].get("shot") != intervals[k - 1][2].get("shot")]
-    for i in range(1, len(changes)):
-        t0, _, rec = changes[i]
+    settles: list[float | None] = []
+    for i, (t0, _, rec) in enumerate(changes):
         t1 = changes[i + 1][0] if i + 1 < len(changes) else duration
-        prev = changes[i - 1][2]
-        cue = rec.get("cue")
-        fired = _cue_fired(edges, cue, t0)
         settle = None
         j = bisect.bisect_left(ptimes, t0 - 1e-9)
         while j < len(planner) and ptimes[j] < t1 + 1e-9:
@@ -151,11 +133,65 @@ def compute_metrics(
                 settle = round(ptimes[j] - t0, 4)
                 break
             j += 1
+        settles.append(settle)
+    change_t = [c[0] for c in changes]
+
+    # planner samples, grouped by the shot that was active
+    per_shot: dict[str, dict] = {}
+    per_kind: dict[str, dict] = {}
+    for t0, t1, rec in intervals:
+        k = bisect.bisect_right(change_t, t0 + 1e-9) - 1
+        settle = settles[k] if k >= 0 else None
+        settled_from = (change_t[k] if k >= 0 else t0) + (settle if settle is not None else SETTLE_TARGET_S)
+        for key, table in ((rec.get("shot", "?"), per_shot), (rec.get("kind", "?"), per_kind)):
+            e = table.setdefault(key, {"time_s": 0.0, "_err": [], "_truth": [], "_serr": [], "_struth": [],
+                                       "_settle": []})
+            e["time_s"] += t1 - t0
+            i0, i1 = bisect.bisect_left(ptimes, t0 - 1e-9), bisect.bisect_left(ptimes, t1 - 1e-9)
+            e["_err"].extend(planner[i].get("framing_error_actual") for i in range(i0, i1))
+            e["_truth"].extend(planner[i].get("framing_error_truth") for i in range(i0, i1))
+            s0 = max(i0, bisect.bisect_left(ptimes, settled_from - 1e-9))
+            e["_serr"].extend(planner[i].get("framing_error_actual") for i in range(s0, i1))
+            e["_struth"].extend(planner[i].get("framing_error_truth") for i in range(s0, i1))
+            if k >= 0 and abs(change_t[k] - t0) < 1e-9 and k > 0:
+                e["_settle"].append(settle if settle is not None else t1 - t0)
+    for table in (per_shot, per_kind):
+        for e in table.values():
+            errs, truth = e.pop("_err"), e.pop("_truth")
+            serr, struth, sett = e.pop("_serr"), e.pop("_struth"), e.pop("_settle")
+            e["time_s"] = round(e["time_s"], 4)
+            e["framing_error_p50"] = _pct(errs, 50)
+            e["framing_error_p95"] = _pct(errs, 95)
+            e["framing_error_settled_p50"] = _pct(serr, 50)
+            e["framing_error_settled_p95"] = _pct(serr, 95)
+            e["settle_s_p50"] = _pct(sett, 50)
+            e["settle_s_p95"] = _pct(sett, 95)
+            e["samples"] = sum(1 for x in errs if x is not None)
+            if any(x is not None for x in truth):  # a simulated take: against the true subject too
+                e["framing_error_truth_p50"] = _pct(truth, 50)
+                e["framing_error_truth_p95"] = _pct(truth, 95)
+                e["framing_error_truth_settled_p50"] = _pct(struth, 50)
+                e["framing_error_truth_settled_p95"] = _pct(struth, 95)
+
+    # transitions
+    edges = _rising_edges(cues)
+    transitions = []
+    for i in range(1, len(changes)):
+        t0, _, rec = changes[i]
+        prev = changes[i - 1][2]
+        cue = rec.get("cue")
+        fired = _cue_fired(edges, cue, t0)
+        reentry = False
+        if fired is not None and fired < changes[i - 1][0] - 1e-9:
+            # the cue rose before the previous shot began and has not risen since: this change
+            # answers the previous shot ending (a re-entry), not that old edge
+            fired, reentry = changes[i - 1][0], True
         transitions.append({
             "t": round(t0, 4), "cue": cue, "from": prev.get("shot"), "to": rec.get("shot"),
             "from_kind": prev.get("kind"), "to_kind": rec.get("kind"),
             "latency_s": None if fired is None else round(t0 - fired, 4),
-            "settle_s": settle,
+            "settle_s": settles[i],
+            **({"reentry": True} if reentry else {}),
         })
 
     # agreement with the scenario's expected shots, sampled every 10 ms

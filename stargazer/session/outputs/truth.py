@@ -10,6 +10,15 @@ The subject is ``cue point + shot offset``; its cue point is built from anchor p
 fingertips for ``hands_mid``, the head for ``eyes`` ...).  The true subject is the request's
 subject moved by the anchors' sensing error: ``subject + mean(true anchors) - mean(sensed
 anchors)``.  Props and fixed points are where they are; other points are not scored.
+
+``pointing_focus`` is scored against what the finger truly points at: the truth's
+``targets[side]`` (a simulated instructor's ``point``/``sweep`` target, for the whole gesture:
+reaching in and pulling back too), else the ray of the true wrist -> tip meeting the scene's props
+or the table (``scene``, the scenario's; default the bare table), whatever the detector's
+``pointing.focus`` mode.  So the paper's point in the air scores as far
+from the pointed-at thing as it is::
+
+    true_subject(request, cues, truth, scene=scenario.scene)
 """
 
 from __future__ import annotations
@@ -28,13 +37,13 @@ def _anchors(name: str, cues) -> list[str]:
         return [name]
     if name == "eyes":
         return ["head"]
-    if name in ("pointing_tip", "pointing_focus"):
+    if name in ("pointing_tip", "pointing_focus", "pointing_aim"):
         side = cues.value("pointing_side")
         return [f"fingertip_{side}"] if side in ("left", "right") else []
     return []
 
 
-def true_subject(request, cues, truth) -> np.ndarray | None:
+def true_subject(request, cues, truth, scene=None) -> np.ndarray | None:
     """The true position of ``request.subject``, or None (no truth, or a point it cannot map)."""
     if request is None or truth is None or cues is None:
         return None
@@ -44,10 +53,36 @@ def true_subject(request, cues, truth) -> np.ndarray | None:
         return subject
     if not source.startswith("point:"):
         return None
-    names = _anchors(source[len("point:"):], cues)
+    name = source[len("point:"):]
+    if name == "pointing_focus":
+        return _true_focus(request, cues, truth, scene)
+    names = _anchors(name, cues)
     sensed = [cues.point(n) for n in names]
     real = [truth.joints.get(_JOINT[n]) for n in names]
     if not names or any(p is None for p in sensed) or any(p is None for p in real):
         return None
     out = subject + np.mean(np.asarray(real, float), axis=0) - np.mean(np.asarray(sensed, float), axis=0)
+    return out if np.all(np.isfinite(out)) else None
+
+
+def _true_focus(request, cues, truth, scene) -> np.ndarray | None:
+    from ..cues.detect_pointing import ray_focus
+    from ..robot.scene import EMPTY_SCENE
+
+    side = cues.value("pointing_side")
+    if side not in ("left", "right"):
+        return None
+    target = (getattr(truth, "targets", None) or {}).get(side)
+    if target is not None:  # a simulated instructor knows what it points at
+        point = np.asarray(target, float)
+    else:
+        tip, wrist = truth.joints.get(f"hand_tip_{side}"), truth.joints.get(f"wrist_{side}")
+        if tip is None or wrist is None:
+            return None
+        point, _ = ray_focus(tip, wrist, EMPTY_SCENE if scene is None else scene)
+    if point is None:
+        return None
+    offset = np.asarray(request.subject, float) - np.asarray(cues.point("pointing_focus"), float) \
+        if cues.point("pointing_focus") is not None else np.zeros(3)
+    out = point + offset
     return out if np.all(np.isfinite(out)) else None

@@ -2,11 +2,11 @@
 name: clay
 description: Knead, roll the body, shape the head, add facial features up close, add the wings, show the figure around.
 seed: 31
-props:
-  clay: [1.30, 0.00, 0.03]
-  tools: [1.16, 0.36, 0.01]
-  eyes: [1.18, -0.34, 0.01]
-  figure: [1.30, 0.02, 0.08]
+props:                 # shape, size (m) and colour: drawn by the simulator, met by the pointing ray
+  clay: {at: [1.30, 0.00], shape: sphere, size: [0.07], colour: brown}
+  tools: {at: [1.16, 0.36], shape: box, size: [0.16, 0.05, 0.02], colour: grey}
+  eyes: {at: [1.18, -0.34], shape: box, size: [0.05, 0.05, 0.01], colour: white}
+  figure: {at: [1.30, 0.02, 0.10], shape: cylinder, size: [0.06, 0.06], colour: orange}
 timeline:
   - do: raise_hand
     hand: left

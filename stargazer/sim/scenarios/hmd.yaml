@@ -2,12 +2,12 @@
 name: hmd
 description: Unbox the headset, adjust the head strap, insert the lens spacer, pair both controllers.
 seed: 41
-props:
-  headset: [1.32, 0.02, 0.07]
-  box: [1.18, 0.40, 0.10]
-  controllers: [1.20, -0.38, 0.04]
-  strap: [1.36, 0.10, 0.09]
-  cable: [1.14, 0.18, 0.01]
+props:                 # shape, size (m) and colour: drawn by the simulator, met by the pointing ray
+  headset: {at: [1.32, 0.02], shape: box, size: [0.18, 0.12, 0.10], colour: black}
+  box: {at: [1.18, 0.40], shape: box, size: [0.20, 0.16, 0.20], colour: wood}
+  controllers: {at: [1.20, -0.38], shape: box, size: [0.12, 0.10, 0.06], colour: grey}
+  strap: {at: [1.36, 0.10, 0.11], shape: box, size: [0.05, 0.10, 0.02], colour: grey}
+  cable: {at: [1.14, 0.18], shape: box, size: [0.20, 0.015, 0.015], colour: black}
 instructor:
   position: [1.76, 0.0]
 timeline:

@@ -2,12 +2,12 @@
 name: lego
 description: Build a small Lego car - greet, show the parts, assemble, closer look, top view, orbit, goodbye.
 seed: 11
-props:
-  baseplate: [1.32, 0.00, 0.01]
-  wheels: [1.22, -0.32, 0.02]
-  bricks: [1.20, 0.30, 0.02]
-  roof: [1.18, 0.10, 0.02]
-  car: [1.30, 0.00, 0.05]
+props:                 # shape, size (m) and colour: drawn by the simulator, met by the pointing ray
+  baseplate: {at: [1.32, 0.00], shape: box, size: [0.26, 0.26, 0.01], colour: green}
+  wheels: {at: [1.22, -0.32], shape: cylinder, size: [0.07, 0.03], colour: black}
+  bricks: {at: [1.20, 0.30], shape: box, size: [0.10, 0.08, 0.04], colour: red}
+  roof: {at: [1.18, 0.10], shape: box, size: [0.08, 0.06, 0.03], colour: blue}
+  car: {at: [1.30, 0.00, 0.04], shape: box, size: [0.14, 0.08, 0.06], colour: yellow}
 timeline:
   - do: raise_hand
     hand: right

@@ -2,12 +2,12 @@
 name: skateboard
 description: Take a wheel off the truck, press out the bearings, clean them, press them back, refit the wheel.
 seed: 21
-props:
-  board: [1.36, 0.05, 0.10]
-  wheel: [1.26, -0.22, 0.04]
-  tool: [1.16, 0.34, 0.02]
-  bearings: [1.18, -0.40, 0.02]
-  truck: [1.32, -0.12, 0.12]
+props:                 # shape, size (m) and colour: drawn by the simulator, met by the pointing ray
+  board: {at: [1.36, 0.05, 0.10], shape: box, size: [0.22, 0.60, 0.02], colour: wood}
+  wheel: {at: [1.26, -0.22], shape: cylinder, size: [0.06, 0.04], colour: white}
+  tool: {at: [1.16, 0.34], shape: box, size: [0.14, 0.03, 0.02], colour: grey}
+  bearings: {at: [1.18, -0.40], shape: cylinder, size: [0.03, 0.01], colour: black}
+  truck: {at: [1.32, -0.12, 0.13], shape: box, size: [0.06, 0.18, 0.04], colour: grey}
 timeline:
   - do: raise_hand
     hand: right

@@ -2,9 +2,9 @@
 name: smoke
 description: Short take - work while asking for a closer look, point at a part, reset, raise a hand, point back.
 seed: 3
-props:
-  part: [1.25, 0.12, 0.03]
-  base: [1.33, -0.05, 0.03]
+props:                 # shape, size (m) and colour: drawn by the simulator, met by the pointing ray
+  part: {at: [1.25, 0.12], shape: box, size: [0.08, 0.06, 0.06], colour: red}
+  base: {at: [1.33, -0.05], shape: box, size: [0.16, 0.16, 0.06], colour: blue}
 timeline:
   - do: say
     text: If you look closer you can see the notch
