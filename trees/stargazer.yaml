@@ -1,10 +1,15 @@
-# Stargazer's default director: the paper's behaviour (CHI 2023, section 4) and priorities.
+# Stargazer's default director: the paper's behaviour (CHI 2023, section 4) and priorities,
+# with two changes a viewer asked for (issue #14; trees/paper.yaml keeps the paper's):
 #
 #   recovery      subject lost -> hold the last framing, widen after 2 s
 #   instructor    a hand above the shoulder for 1 s (then stays until the instructor points)
-#   object/truck  single-hand pointing follows the pointing hand; a fast sweep trucks
-#   orbit         two-hand pointing orbits the fingertips' midpoint for 10 s; an explicit cue
-#                 (raise hand, single-hand pointing) interrupts it
+#   object/truck  single-hand pointing frames what the finger points at; a fast sweep trucks
+#   gaze          looking at the camera for 1 s gives the instructor shot while it lasts (new:
+#                 the paper had no gaze cue; a study participant asked for it)
+#   orbit         two-hand pointing orbits the fingertips' midpoint while the hands present
+#                 (new: the paper ran a fixed 10 s arc); it ends 0.5 s after the hands drop, but
+#                 not before the orbit shot's 3 s minimum dwell; an explicit cue (raise hand,
+#                 single-hand pointing) interrupts it
 #   action        the default: follow the hands
 #
 # Framing and angle run beside the shots: speech asks for tight framing or a high angle,
@@ -35,11 +40,15 @@ main:
         - subtree: pointing
           presenting: "{presenting}"
         - sequence:
-            - cue: two_hand_point for 0.3s
+            - cue: facing_camera for 1.0s debounce 0.5s
+            - shot: instructor
+              preempt: true
+          name: gaze
+        - sequence:
+            - cue: two_hand_point for 0.3s debounce 0.5s
             - set: {presenting: false}
             - shot: orbit
-              preempt: true
-              dwell: 10s       # the whole arc, unless an explicit cue cuts in
+              preempt: true    # dwell: the orbit shot's min_dwell (3 s); paper.yaml: dwell 10s
         - sequence:
             - check: {presenting: true}
             - shot: instructor

@@ -50,13 +50,17 @@ class Torso:
 class Facing:
     """The reported face direction points at the camera (hysteresis, debounced)."""
 
-    def __init__(self, angle_deg: float, release_deg: float, debounce_s: float, camera):
+    def __init__(self, angle_deg: float, release_deg: float, debounce_s: float, camera, hands_margin_deg: float = 0.0):
         self.cos_on, self.cos_off = np.cos(np.radians(angle_deg)), np.cos(np.radians(release_deg))
         self.debounce = Debounce(debounce_s, debounce_s)
         self.camera = np.asarray(camera, float)
+        #: the face must point this much nearer the camera than the hands (deg): a camera framing
+        #: the hands from close by sits where an instructor watching their hands looks anyway
+        self.hands_margin = np.radians(hands_margin_deg)
         self.raw = False
 
-    def update(self, state: InstructorState, camera_position=None) -> bool:
+    def update(self, state: InstructorState, camera_position=None, hands=None) -> bool:
+        """``hands``: where the hands are (a point), when known: looking there is not facing."""
         head = finite_joint(state, "head")
         hd = state.head_direction
         cam = self.camera if camera_position is None else np.asarray(camera_position, float)
@@ -72,4 +76,10 @@ class Facing:
             else:
                 c = float(np.dot(hd / n, to_cam / m))
                 self.raw = c >= (self.cos_off if self.raw else self.cos_on)
+                to_hands = None if hands is None else np.asarray(hands, float) - head
+                k = 0.0 if to_hands is None else float(np.linalg.norm(to_hands))
+                if self.raw and k > 1e-6:
+                    a_cam = float(np.arccos(np.clip(c, -1.0, 1.0)))
+                    a_hands = float(np.arccos(np.clip(np.dot(hd / n, to_hands / k), -1.0, 1.0)))
+                    self.raw = a_cam + self.hands_margin < a_hands
         return self.debounce.update(state.t, self.raw)

@@ -58,7 +58,8 @@ class CueDetector:
                            p.sweep.max_vertical, p.sweep.confirm_s, p.sweep.confirm_fraction)
         self.hidden = HiddenHand(p.hidden.behind, p.hidden.missing_s, p.hidden.near_plane,
                                  p.hidden.debounce_s, p.hidden.min_on_s)
-        self.facing = Facing(p.facing.angle_deg, p.facing.release_deg, p.facing.debounce_s, p.facing.camera)
+        self.facing = Facing(p.facing.angle_deg, p.facing.release_deg, p.facing.debounce_s, p.facing.camera,
+                             p.facing.hands_margin_deg)
         self.speech = SpeechIntents(intent_classifier, p.speech.hold_s, p.speech.speaking_s)
         self._t: float | None = None
         self._last_body = -math.inf
@@ -174,7 +175,7 @@ class CueDetector:
             values["sweep_speed"] = 0.0
 
         # face and speech -----------------------------------------------------------------
-        flags["facing_camera"] = self.facing.update(state, camera_position)
+        flags["facing_camera"] = self.facing.update(state, camera_position, points.get("hands_mid"))
         flags.update(self.speech.update(state))
 
         self.cues = Cues(t=float(t), flags=flags, points=points, values=values)

@@ -58,6 +58,8 @@ facing:
   release_deg: 28.0
   debounce_s: 0.25
   camera: [0.55, 0.0, 0.45] # where the robot camera is when the caller does not say
+  hands_margin_deg: 5.0    # the face must point this much nearer the camera than the hands (a camera close
+                           # in front of the hands is where someone watching their hands looks anyway)
 
 speech:
   hold_s: 0.6              # speech_* flags stay true this long after an utterance is classified
