@@ -164,3 +164,19 @@ def test_tiny_renderer_fallback(kin):
         assert img.shape == (180, 320, 3) and img.std() > 10
         np.testing.assert_allclose(b.project(kin.camera_pose(NEUTRAL_Q)[:3, 3] + kin.camera_pose(NEUTRAL_Q)[:3, 2], 60),
                                    (160, 90), atol=1e-6)
+
+
+def test_a_scenario_scene_is_what_is_drawn():
+    import pybullet as p
+
+    from stargazer.robot.pybullet_backend import PyBulletBackend
+    from stargazer.sim.scenario import Scenario
+
+    scene = Scenario.load("lego").scene
+    with PyBulletBackend(render_size=(64, 36), egl=False, scene=scene) as b:
+        assert set(b.props) == set(scene.props) == {"baseplate", "wheels", "bricks", "roof", "car"}
+        for name, body in b.props.items():
+            pos, _ = p.getBasePositionAndOrientation(body, physicsClientId=b._cid)
+            np.testing.assert_allclose(pos, scene.props[name].center, atol=1e-6)
+            rgba = p.getVisualShapeData(body, physicsClientId=b._cid)[0][7]
+            np.testing.assert_allclose(rgba, scene.props[name].rgba, atol=1e-6)

@@ -129,3 +129,55 @@ def test_rendered_hands_look_right_to_the_classifier():
     assert min(conf["point"]) >= 0.85
     for name in ("open", "relaxed", "grasp", "fist", "flat", "pinch"):
         assert max(conf[name]) < 0.85, (name, conf[name])
+
+
+def test_props_declare_shape_size_and_colour(tmp_path):
+    p = _write(tmp_path, """props:
+  cup: {at: [1.2, 0.3], shape: cylinder, size: [0.08, 0.1], colour: blue}
+  ball: {at: [1.1, -0.2, 0.3], shape: sphere, size: [0.06], colour: [0.9, 0.8, 0.1]}
+  spot: [1.3, 0.0, 0.02]
+timeline:
+  - {do: point, target: cup}
+""")
+    sc = Scenario.load(p)
+    assert set(sc.scene.props) == {"cup", "ball"}  # 'spot' is a place, not a thing
+    cup = sc.scene.props["cup"]
+    assert cup.shape == "cylinder" and cup.size == (0.04, 0.05)
+    np.testing.assert_allclose(cup.center, [1.2, 0.3, 0.05])  # standing on the table
+    np.testing.assert_allclose(sc.props["cup"], cup.center)   # a point target aims at its centre
+    np.testing.assert_allclose(sc.actions[0].args["target"], cup.center)
+    assert sc.scene.props["ball"].rgba == (0.9, 0.8, 0.1, 1.0)
+    np.testing.assert_allclose(sc.scene.props["ball"].center, [1.1, -0.2, 0.3])
+    for n in bundled_scenarios():  # every bundled scenario draws what it points at
+        s = Scenario.load(n)
+        targets = {a.args["target"].tobytes() for a in s.actions_of("point")}
+        assert targets <= {pr.center.tobytes() for pr in s.scene.props.values()}, n
+
+
+def test_prop_errors_are_located(tmp_path):
+    p = _write(tmp_path, """props:
+  cup: {at: [1.2, 0.3], shape: cone, size: [0.08, 0.1]}
+  box: {at: [1.2, 0.3], shape: box, size: [0.1, 0.1], colour: mauve}
+  pen: {at: [1.2, 0.3], shape: box, size: [0.1, 0.01, 0.01], color: red}
+  mug: {shape: cylinder, size: [0.08, 0.1]}
+timeline:
+  - {do: idle}
+""")
+    with pytest.raises(UserError) as e:
+        Scenario.load(p)
+    msg = str(e.value)
+    assert f"{p}:2:32: unknown shape 'cone'" in msg
+    assert f"{p}:3:43: a box's 'size' is [x, y, z]: 3 positive numbers (m)" in msg
+    assert f"{p}:4:62: unknown prop field 'color' (did you mean 'colour'?)" in msg
+    assert f"{p}:5:8: prop 'mug' needs 'at'" in msg
+
+
+def test_a_point_can_hide_its_wrist_from_the_skeleton(tmp_path):
+    p = _write(tmp_path, "timeline:\n  - {do: point, target: [1.2, 0.2], duration: 4, occlude: 1.0}\n")
+    sim = SimulatedInstructor(Scenario.load(p), sensor=SensorModel.perfect())
+    (t0, t1, joints), = sim.occlusions
+    assert joints == ("wrist_right",) and abs(t1 - t0 - 1.0) < 1e-9
+    frames = sim.sense(4.0)
+    assert all(("wrist_right" in f.joints) == (not t0 <= f.t < t1) for f in frames)
+    assert all("hand_tip_right" in f.joints for f in frames)
+    assert sim.truth(0.5 * (t0 + t1)).targets["right"].tolist() == pytest.approx([1.2, 0.2, 0.03])

@@ -79,9 +79,12 @@ class PointingFocus:
         #: time constant of the finger direction's smoothing (s; 0 = none)
         self.smooth_s = smooth_s
         #: once a focus is found, it moves only while the fingertip is slower than this (m/s, over
-        #: 0.2 s): a hand pulling back out of a point (still in the pose) sweeps its ray across the
+        #: 0.1 s): a hand pulling back out of a point (still in the pose) sweeps its ray across the
         #: bench, and that is not what it pointed at
         self.still_speed = still_speed
+        #: the ray must stay on another prop (or leave for the table) this long before the focus
+        #: follows it (s), so a ray grazing a prop's edge or starting to pull back does not jump
+        self.switch_s = 0.2
         self.reset()
 
     def reset(self) -> None:
@@ -93,16 +96,17 @@ class PointingFocus:
         self._t_point = -np.inf
         self._tips: deque = deque()
         self._still = False  # a focus was found while the fingertip held still
+        self._cand: tuple[str | None, float] | None = None  # another prop the ray is on, since
         #: the paper's point (``distance`` beyond the tip), updated every frame (the truck follows it)
         self.aim: np.ndarray | None = None
 
     def _tip_speed(self, t: float, tip) -> float:
         tr = self._tips
         tr.append((t, np.asarray(tip, float)))
-        while len(tr) > 2 and tr[1][0] <= t - 0.2:
+        while len(tr) > 2 and tr[1][0] <= t - 0.1:
             tr.popleft()
         span = tr[-1][0] - tr[0][0]
-        return float(np.linalg.norm(tr[-1][1] - tr[0][1])) / span if span >= 0.1 else 0.0
+        return float(np.linalg.norm(tr[-1][1] - tr[0][1])) / span if span >= 0.05 else 0.0
 
     def update(self, t: float, side: str | None, tip, wrist) -> np.ndarray | None:
         """The focus at ``t`` for the pointing ``side`` (None: nobody points, which resets)."""
@@ -140,6 +144,13 @@ class PointingFocus:
         else:
             point, prop = ray_focus(tip, None, self.scene, self.distance, self.max_range, self.margin,
                                     direction=self.direction, prefer=self.prop)
+        if point is not None and self.point is not None and self._still and prop != self.prop:
+            if self._cand is None or self._cand[0] != prop:
+                self._cand = (prop, t)
+            if t - self._cand[1] < self.switch_s - 1e-9:
+                self._t_point = t
+                return self.point  # not yet: the last focus stands
+        self._cand = None
         if point is not None:
             self.point, self.prop, self._t_point = point, prop, t
         return self.point

@@ -127,7 +127,7 @@ def compute_metrics(
         t1 = changes[i + 1][0] if i + 1 < len(changes) else duration
         settle = None
         j = bisect.bisect_left(ptimes, t0 - 1e-9)
-        while j < len(planner) and ptimes[j] < t1 + 1e-9:
+        while j < len(planner) and ptimes[j] < t1 - 1e-9:  # the next shot's first sample is not this one's
             err = planner[j].get("framing_error_actual")
             if err is not None and err <= settle_tolerance:
                 settle = round(ptimes[j] - t0, 4)

@@ -1,0 +1,117 @@
+"""What the pointing finger points at: the ray against a scene, dropouts, the paper's mode (#14)."""
+
+import numpy as np
+import pytest
+
+from stargazer.cues.detect_pointing import PointingFocus, pointing_focus, ray_focus
+from stargazer.robot.scene import EMPTY_SCENE, Prop, Scene
+
+CUP = Prop.on_table("cup", "cylinder", (0.08, 0.06), (1.10, 0.0), (0.2, 0.3, 0.8, 1))
+BALL = Prop.on_table("ball", "sphere", (0.06,), (1.00, 0.30), (0.9, 0.8, 0.1, 1))
+BOX = Prop.on_table("box", "box", (0.10, 0.10, 0.10), (1.00, -0.30), (0.8, 0.2, 0.1, 1))
+SCENE = Scene.of([CUP, BALL, BOX])
+
+
+def _aim(tip, target, back=0.15):
+    """A wrist ``back`` behind ``tip`` on the line from ``target`` through ``tip``."""
+    tip, target = np.asarray(tip, float), np.asarray(target, float)
+    d = (tip - target) / np.linalg.norm(tip - target)
+    return tip + back * d
+
+
+@pytest.mark.parametrize("prop", [CUP, BALL, BOX], ids=lambda p: p.shape)
+def test_a_ray_through_a_prop_frames_its_centre_from_near_and_far(prop):
+    for tip in ([1.45, prop.center[1], 0.20], [1.50, prop.center[1] + 0.2, 0.35]):  # near, and a far corner
+        point, name = ray_focus(tip, _aim(tip, prop.center), SCENE)
+        assert name == prop.name
+        np.testing.assert_allclose(point, prop.center)
+
+
+def test_a_ray_that_misses_every_prop_meets_the_table_and_one_into_the_air_falls_back():
+    tip = np.array([1.45, 0.6, 0.20])
+    point, name = ray_focus(tip, _aim(tip, [1.05, 0.6, 0.0]), SCENE)
+    assert name is None
+    np.testing.assert_allclose(point, [1.05, 0.6, 0.0], atol=1e-9)
+    up = tip + np.array([0.1, 0.0, -0.1])  # wrist below and behind: the finger points up
+    point, name = ray_focus(tip, up, SCENE)
+    np.testing.assert_allclose(point, pointing_focus(tip, up, 0.12))
+    assert name is None
+    # off the bench (beyond its near edge): no table there either
+    point, name = ray_focus(tip, _aim(tip, [0.5, 0.6, 0.0]), EMPTY_SCENE, max_range=3.0)
+    np.testing.assert_allclose(point, pointing_focus(tip, _aim(tip, [0.5, 0.6, 0.0]), 0.12))
+
+
+def test_the_paper_mode_keeps_the_point_beyond_the_fingertip():
+    tip = np.array([1.45, 0.0, 0.20])
+    wrist = _aim(tip, CUP.center)
+    f = PointingFocus(SCENE, mode="paper")
+    np.testing.assert_allclose(f.update(0.0, "right", tip, wrist), pointing_focus(tip, wrist, 0.12))
+    assert f.prop is None
+    with pytest.raises(ValueError, match="ray or paper"):
+        PointingFocus(SCENE, mode="laser")
+
+
+def test_a_lost_wrist_keeps_the_last_direction_and_a_lost_hand_holds_the_focus():
+    f = PointingFocus(SCENE, smooth_s=0.0, hold_s=1.0)
+    tip = np.array([1.45, 0.0, 0.20])
+    wrist = _aim(tip, CUP.center)
+    t = 0.0
+    for _ in range(10):
+        assert f.update(t, "right", tip, wrist) is not None
+        t += 1 / 30
+    assert f.prop == "cup"
+    for _ in range(25):  # 0.83 s without the wrist (the #14 dropout): the ray from the tip goes on
+        np.testing.assert_allclose(f.update(t, "right", tip, None), CUP.center)
+        t += 1 / 30
+    for _ in range(25):  # tip gone too: the last focus is held for hold_s
+        np.testing.assert_allclose(f.update(t, "right", None, None), CUP.center)
+        t += 1 / 30
+    t += 1.0
+    assert f.update(t, "right", None, None) is None  # held long enough
+    assert f.update(t, None, tip, wrist) is None  # nobody points: nothing
+
+
+def test_a_hand_pulling_back_does_not_drag_the_focus_across_the_bench():
+    f = PointingFocus(SCENE, smooth_s=0.0)
+    tip = np.array([1.45, 0.0, 0.20])
+    wrist = _aim(tip, CUP.center)
+    t = 0.0
+    for _ in range(15):  # held still on the cup
+        f.update(t, "right", tip, wrist)
+        t += 1 / 30
+    assert f.prop == "cup"
+    for k in range(12):  # pulling back and up at 0.6 m/s, the finger sweeping towards the box
+        tip = tip + np.array([0.02, -0.01, 0.01])
+        np.testing.assert_allclose(f.update(t, "right", tip, _aim(tip, BOX.center)), CUP.center)
+        t += 1 / 30
+    for _ in range(15):  # still again, on the box: now that is what it points at
+        f.update(t, "right", tip, _aim(tip, BOX.center))
+        t += 1 / 30
+    assert f.prop == "box"
+
+
+def test_a_wrist_occluded_for_a_second_keeps_the_object_focus(tmp_path):
+    from stargazer.cues.detectors import CueDetector
+    from stargazer.sim.instructor import SimulatedInstructor
+    from stargazer.sim.scenario import Scenario
+    from stargazer.sim.sensor import SensorModel
+
+    p = tmp_path / "s.yaml"
+    p.write_text("""
+props: {cup: {at: [1.2, 0.2], shape: cylinder, size: [0.08, 0.06], colour: blue}}
+timeline:
+  - {do: idle, duration: 1}
+  - {do: point, hand: right, target: cup, duration: 4.5, occlude: 1.0}
+""")
+    sc = Scenario.load(p)
+    sim = SimulatedInstructor(sc, sensor=SensorModel(joint_dropout=0.0), seed=0)
+    det = CueDetector(scene=sc.scene)
+    frames = sim.sense(sc.duration)
+    t0, t1, _ = sim.occlusions[0]
+    assert 0.9 < t1 - t0 < 1.1
+    assert not any("wrist_right" in f.joints for f in frames if t0 + 0.06 <= f.t <= t1)  # arrival = capture + 50 ms
+    cues = [det.update(f) for f in frames]
+    during = [c for c in cues if t0 - 0.3 <= c.t <= t1 + 0.3]
+    assert all(c.flag("point_right") for c in during)
+    assert all(c.point("pointing_focus") is not None for c in during)
+    assert all(np.linalg.norm(c.point("pointing_focus") - sc.props["cup"]) < 0.02 for c in during)
