@@ -8,7 +8,8 @@ named by their file stem::
     sc.expected_shot(12.0)                     # 'action' | 'instructor' | 'object' | 'truck' | 'orbit'
     sc.expected_modifiers(12.0)                # ('normal'|'tight', 'standard'|'high')
     sc.expected_intervals()                    # [(t0, t1, kind), ...] covering [0, duration]
-    bundled_scenarios()                        # ['clay', 'hmd', 'lego', 'skateboard', 'smoke']
+    bundled_scenarios()                        # ['clay', 'corners', 'hmd', 'lego', 'skateboard', 'smoke']
+    sc.scene.props['bricks']                   # a Prop (shape, size, colour): drawn, met by the pointing ray
 
 Errors in a scenario file raise :class:`~stargazer.errors.UserError` located at
 ``file:line:col`` (all problems of a file are reported at once).

@@ -7,7 +7,10 @@ Every take is a fresh ``stargazer run`` process (so peak memory is the take's ow
   (targets: >= 5x and >= 1x real time, peak RSS <= 1.5 GB, render worker included);
 * **scores**: every bundled scenario with our planner and with the paper's baseline planner
   (``stargazer/planner/baseline.py``) in the same take otherwise (targets, ours: agreement
-  >= 0.9, zero limit violations, zero recoveries, action-shot framing error median <= 3 %).
+  >= 0.9, zero limit violations, zero recoveries, action-shot framing error median <= 3 %);
+* **per shot kind** (#14): each scenario's kinds, framing error against the truth once the shot
+  has settled (p50 <= 2 %, p95 <= 10 % of width), settle time p95 <= 0.8 s, agreement >= 0.95,
+  ours beside the baseline.
 
 ::
 
@@ -27,6 +30,54 @@ import time
 from pathlib import Path
 
 TARGETS = {"rtf_no_video": 5.0, "rtf_video": 1.0, "rss_mb": 1536.0, "agreement": 0.9, "action_fe_p50": 0.03}
+#: issue #14, per shot kind against the truth once settled (fractions of width) and per scenario
+KIND_TARGETS = {"settled_p50": 0.02, "settled_p95": 0.10, "settle_s_p95": 0.8, "agreement": 0.95}
+KINDS = ("action", "instructor", "object", "truck", "orbit")
+
+
+def kind_rows(m: dict) -> list[tuple[str, float | None, float | None, float | None]]:
+    """``(kind, truth settled p50, p95, settle_s p95)`` for each shot kind the take used.
+
+    Against the truth when the take has it (simulated), else against the sensed subject."""
+    rows = []
+    for k in KINDS:
+        e = (m.get("kinds") or {}).get(k)
+        if not e:
+            continue
+        p50 = e.get("framing_error_truth_settled_p50", e.get("framing_error_settled_p50"))
+        p95 = e.get("framing_error_truth_settled_p95", e.get("framing_error_settled_p95"))
+        rows.append((k, p50, p95, e.get("settle_s_p95")))
+    return rows
+
+
+def print_kinds(names: list[str], planners: list[str], results: dict) -> bool:
+    """The #14 table: per scenario and shot kind, ours beside the baseline; True when ours meets
+    every target."""
+    t = KIND_TARGETS
+    print(f"\nPer shot kind, framing error against the truth after the shot settled (targets p50 <= "
+          f"{t['settled_p50']:.0%}, p95 <= {t['settled_p95']:.0%} of width; settle p95 <= {t['settle_s_p95']:g} s; "
+          f"agreement >= {t['agreement']:g}); ours | baseline")
+    head = f"{'scenario':12s}{'kind':12s}{'p50':>16s}{'p95':>16s}{'settle p95 s':>16s}{'agree':>14s}"
+    print(head + "\n" + "-" * len(head))
+    ok = True
+    for name in names:
+        ms = [results.get(f"{name}/{p}") for p in planners]
+        ms = [m if m and "error" not in m else None for m in ms]
+        if ms[0] is None:
+            print(f"{name:12s}  failed")
+            ok = False
+            continue
+        base = {r[0]: r for r in kind_rows(ms[1])} if len(ms) > 1 and ms[1] else {}
+        for i, (k, p50, p95, st) in enumerate(kind_rows(ms[0])):
+            b = base.get(k, (k, None, None, None))
+            agree = "" if i else f"{_f(ms[0].get('agreement'), '{:.3f}')} | {_f(ms[1].get('agreement') if len(ms) > 1 and ms[1] else None, '{:.3f}')}"
+            print(f"{name:12s}{k:12s}{_f(p50, '{:.1%}') + ' | ' + _f(b[1], '{:.1%}'):>16s}"
+                  f"{_f(p95, '{:.1%}') + ' | ' + _f(b[2], '{:.1%}'):>16s}"
+                  f"{_f(st, '{:.2f}') + ' | ' + _f(b[3], '{:.2f}'):>16s}{agree:>14s}")
+            ok = ok and (p50 is not None and p50 <= t["settled_p50"] and p95 is not None and p95 <= t["settled_p95"]
+                         and (st is None or st <= t["settle_s_p95"]))
+        ok = ok and (ms[0].get("agreement") or 0) >= t["agreement"]
+    return ok
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -144,8 +195,11 @@ def run(args) -> int:
                         and (_action_fe(m) if _action_fe(m) is not None else 1) <= TARGETS["action_fe_p50"])
                 ok = ok and good
 
+    kinds_ok = print_kinds(names, planners, results)
+
     # ---- targets
-    checks = []
+    checks = [("#14: every kind settled p50 <= 2 %, p95 <= 10 %, settle p95 <= 0.8 s, agreement >= 0.95",
+               kinds_ok, "")]
     m = results.get(f"{longest}/mpc") or {}
     if "error" not in m and m:
         checks.append((f"no video >= {TARGETS['rtf_no_video']:g}x real time", m["realtime_factor"] >= TARGETS["rtf_no_video"],
