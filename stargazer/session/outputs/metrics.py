@@ -25,6 +25,9 @@ What is measured:
   ``reentry``: its latency runs from the previous shot's start, not from that old edge;
 * ``agreement``: fraction of the take in which the active shot kind (or name) matches the
   scenario's expected shot (``/expected``);
+* ``high_angle``: every interval with the ``high`` angle modifier, the camera's pitch below the
+  horizontal (degrees, from the planner's joint solution) p50 and max, and ``pitch_deg_p50``
+  of the rest of the take beside them (``high_angle_otherwise_pitch_deg_p50``);
 * ``planner``: solve time p50/p99, failures (status other than ``ok``);
 * ``limits``: 1 kHz limit violations (from :class:`~stargazer.robot.limits_check.LimitMonitor`);
 * ``recoveries``: times the arm had to stop (``/session/event`` kind ``stop``), by reason.
@@ -99,6 +102,39 @@ def _cue_fired(edges: dict[str, list[float]], cue: str | None, t: float) -> floa
         if i >= 0 and (best is None or ts[i] > best):
             best = ts[i]
     return best
+
+
+def _pitch_deg(kin, q) -> float | None:
+    try:
+        z = kin.camera_pose(np.asarray(q, float))[:3, 2]
+    except Exception:
+        return None
+    return float(np.degrees(np.arcsin(np.clip(-z[2], -1.0, 1.0))))
+
+
+def _high_angle(intervals, planner, ptimes) -> tuple[list[dict], float | None]:
+    """The camera's pitch over each ``high``-angle interval, and its median elsewhere."""
+    spans: list[list[float]] = []
+    for t0, t1, rec in intervals:
+        if (rec.get("modifiers") or {}).get("angle") == "high":
+            if spans and abs(spans[-1][1] - t0) < 1e-9:
+                spans[-1][1] = t1
+            else:
+                spans.append([t0, t1])
+    if not planner or not any(p.get("q") is not None for p in planner):
+        return [], None
+    from ..robot.kinematics import default_kinematics
+
+    kin = default_kinematics()
+    out = []
+    for t0, t1 in spans:
+        i0, i1 = bisect.bisect_left(ptimes, t0 - 1e-9), bisect.bisect_left(ptimes, t1 - 1e-9)
+        pitch = [_pitch_deg(kin, planner[i]["q"]) for i in range(i0, i1) if planner[i].get("q") is not None]
+        out.append({"t0": round(t0, 3), "t1": round(t1, 3), "pitch_deg_p50": _pct(pitch, 50),
+                    "pitch_deg_max": max((x for x in pitch if x is not None), default=None)})
+    rest = [i for i, t in enumerate(ptimes) if not any(a <= t < b for a, b in spans)][::10]  # a sample a second
+    other = _pct([_pitch_deg(kin, planner[i]["q"]) for i in rest if planner[i].get("q") is not None], 50)
+    return out, other
 
 
 def compute_metrics(
@@ -213,6 +249,8 @@ def compute_metrics(
                 hit += 1
         agreement = hit / n if n else None
 
+    high, otherwise = _high_angle(intervals, planner, ptimes)
+
     solve = [float(p.get("solve_ms") or 0.0) for p in planner]
     statuses: dict[str, int] = {}
     for p in planner:
@@ -236,6 +274,8 @@ def compute_metrics(
         "shots": per_shot,
         "kinds": per_kind,
         "transitions": transitions,
+        "high_angle": high,
+        "high_angle_otherwise_pitch_deg_p50": otherwise,
         "planner": {
             "solve_ms_p50": _pct(solve, 50),
             "solve_ms_p99": _pct(solve, 99),
