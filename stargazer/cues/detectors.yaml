@@ -16,7 +16,8 @@ torso:
 pointing:
   threshold: 0.85          # classifier confidence for a pointing frame
   release_threshold: 0.5   # below this a frame counts against pointing (hysteresis band between)
-  on_frames: 3             # consecutive pointing frames to switch on (prototype: about 7)
+  on_frames: 6             # consecutive pointing frames to switch on (prototype: about 7; 3 let a working
+                           # hand that flickers through a point-like pose cut to the object shot)
   off_frames: 4            # consecutive non-pointing frames to switch off (prototype: about 10)
   hold_missing_s: 0.25     # landmarks lost for less than this keep the state
   focus: ray               # pointing_focus: 'ray' = what the wrist -> tip ray meets (a prop's centre or the
