@@ -181,3 +181,15 @@ def test_a_point_can_hide_its_wrist_from_the_skeleton(tmp_path):
     assert all(("wrist_right" in f.joints) == (not t0 <= f.t < t1) for f in frames)
     assert all("hand_tip_right" in f.joints for f in frames)
     assert sim.truth(0.5 * (t0 + t1)).targets["right"].tolist() == pytest.approx([1.2, 0.2, 0.03])
+
+
+def test_looking_at_the_camera_looks_at_where_the_camera_is(tmp_path):
+    p = _write(tmp_path, "timeline:\n  - {do: look_at_camera, duration: 3}\n  - {do: idle, duration: 3}\n")
+    sim = SimulatedInstructor(Scenario.load(p), sensor=SensorModel.perfect())
+    head = lambda s: s.joints["head"]  # noqa: E731
+    s = sim.truth(1.5)
+    np.testing.assert_allclose(s.head_direction, (sim.scenario.camera - head(s)) / np.linalg.norm(sim.scenario.camera - head(s)))
+    sim.camera_position = np.array([0.6, -0.5, 0.15])  # the session moves the robot camera
+    s = sim.truth(1.5)
+    d = sim.camera_position - head(s)
+    np.testing.assert_allclose(s.head_direction, d / np.linalg.norm(d))

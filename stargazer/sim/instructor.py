@@ -111,6 +111,9 @@ class SimulatedInstructor:
         self._targets: list[tuple[float, float, str, object]] = []
         #: (t0, t1, joints): joints the skeleton sensor does not see (``point`` with ``occlude``)
         self.occlusions: list[tuple[float, float, tuple[str, ...]]] = []
+        #: where the robot camera is now, for ``look_at_camera`` (a session sets it every tick);
+        #: None: the scenario's ``camera``
+        self.camera_position: np.ndarray | None = None
         self._build()
         self._stream = self.sensor.stream(self, seed)
 
@@ -397,7 +400,8 @@ class SimulatedInstructor:
         head = joints["head"]
         mid = 0.5 * (joints["hand_tip_left"] + joints["hand_tip_right"])
         d_hands = _unit(mid - head)
-        d_cam = _unit(self.scenario.camera - head)
+        cam = self.scenario.camera if self.camera_position is None else np.asarray(self.camera_position, float)
+        d_cam = _unit(cam - head)
         w = self._look_weight(t)
         head_dir = _unit((1 - w) * d_hands + w * d_cam)
         utts = tuple(Utterance(txt, s0, s1) for s0, s1, txt, _ in self.scenario.utterances() if t - 1 / 30 < s1 <= t)
