@@ -2,7 +2,7 @@
 
 import pytest
 
-from stargazer.session.metrics import SETTLE_TARGET_S, compute_metrics
+from stargazer.session.outputs.metrics import SETTLE_TARGET_S, compute_metrics
 
 
 def _records():

@@ -123,7 +123,7 @@ def _high_angle(intervals, planner, ptimes) -> tuple[list[dict], float | None]:
                 spans.append([t0, t1])
     if not planner or not any(p.get("q") is not None for p in planner):
         return [], None
-    from ..robot.kinematics import default_kinematics
+    from ...robot.kinematics import default_kinematics
 
     kin = default_kinematics()
     out = []

@@ -66,8 +66,8 @@ def true_subject(request, cues, truth, scene=None) -> np.ndarray | None:
 
 
 def _true_focus(request, cues, truth, scene) -> np.ndarray | None:
-    from ..cues.detect_pointing import ray_focus
-    from ..robot.scene import EMPTY_SCENE
+    from ...cues.detect_pointing import ray_focus
+    from ...robot.scene import EMPTY_SCENE
 
     side = cues.value("pointing_side")
     if side not in ("left", "right"):
