@@ -106,7 +106,7 @@ def test_cli_check_ok(tmp_path):
                           capture_output=True, text=True, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines() == [
-        "trees/stargazer.yaml: ok (23 nodes in main, 3 subtrees, 1 imports)",
+        "trees/stargazer.yaml: ok (26 nodes in main, 3 subtrees, 1 imports)",
         "trees/common.yaml: ok (no main (a subtree library), 3 subtrees, 0 imports)",
     ]
 

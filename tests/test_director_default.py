@@ -40,15 +40,45 @@ def tour(library):
     return run(TREES / "stargazer.yaml", TOUR, library)
 
 
-@pytest.mark.parametrize("t,shot", [
+@pytest.fixture(scope="module")
+def paper_tour(library):
+    return run(TREES / "paper.yaml", TOUR, library)
+
+
+TOUR_SHOTS = [
     (0.5, "action"), (1.9, "action"), (2.0, "instructor"), (3.9, "instructor"),   # raise hand 1 s, sticky
     (4.0, "object"), (5.9, "object"), (6.0, "action"),                            # pointing, then back
     (8.0, "truck"), (9.4, "object"), (9.9, "action"),                            # sweep while pointing
-    (12.3, "orbit"), (20.0, "orbit"), (22.3, "action"),                          # two-hand point: 10 s arc
-    (28.0, "action"), (36.1, "action"),
+    (12.3, "orbit"), (28.0, "action"), (36.1, "action"),
+]
+
+
+@pytest.mark.parametrize("t,shot", TOUR_SHOTS + [
+    # two-hand point 12-13 s: the orbit ends with the presentation, once its 3 s minimum dwell is over (#14)
+    (15.2, "orbit"), (15.4, "action"), (20.0, "action"),
 ])
 def test_tour_shots(tour, t, shot):
     assert tour[t].shot == shot
+
+
+@pytest.mark.parametrize("t,shot", TOUR_SHOTS + [(20.0, "orbit"), (22.3, "action")])  # the paper's 10 s arc
+def test_tour_shots_the_papers_tree(paper_tour, t, shot):
+    assert paper_tour[t].shot == shot
+
+
+def test_the_default_tree_cuts_to_the_instructor_when_they_look_at_the_camera(library, tmp_path):
+    script = """
+always: [hands_visible]
+duration: 8s
+cues:
+  - {flag: facing_camera, from: 1s, to: 4s}
+  - {flag: facing_camera, from: 5s, to: 5.4s}
+"""
+    out = run(TREES / "stargazer.yaml", script, library, tmp_path)
+    assert out[1.9].shot == "action" and out[2.0].shot == "instructor"  # facing for 1 s
+    assert out[4.3].shot == "instructor" and out[4.4].shot == "action"  # 0.5 s debounce after its last frame (3.9 s)
+    assert all(out[t].shot == "action" for t in (5.5, 6.0, 7.0))        # a glance is not a look
+    assert {o.shot for o in run(TREES / "paper.yaml", script, library, tmp_path).values()} == {"action"}
 
 
 def test_tour_cues_and_modifiers(tour):
@@ -80,7 +110,7 @@ def test_snapshot_is_compact_and_names_ticked_nodes(tour):
 
 
 def test_orbit_interrupted_by_explicit_cue(library, tmp_path):
-    out = run(TREES / "stargazer.yaml", """
+    out = run(TREES / "paper.yaml", """
 always: [hands_visible]
 duration: 8s
 cues:

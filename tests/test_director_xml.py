@@ -128,7 +128,7 @@ def test_show_unicode_and_dot(tmp_path):
     assert any("⧉ subtree pointing" in l for l in lines)
     proc = subprocess.run([sys.executable, "-m", "stargazer", "tree", "show", "trees/stargazer.yaml", "--format", "dot"],
                           capture_output=True, text=True, cwd=ROOT)
-    assert proc.stdout.startswith("digraph tree {") and "shot orbit (preempt) dwell 10s" in proc.stdout
+    assert proc.stdout.startswith("digraph tree {") and "shot orbit (preempt)" in proc.stdout and "gaze" in proc.stdout
 
 
 def test_show_svg(tmp_path):
