@@ -68,3 +68,10 @@ def test_props_are_where_they_are_and_unknown_points_are_not_scored(source, expe
     p = true_subject(req, _cues(), _truth())
     assert (p is None) if expect is None else np.allclose(p, req.subject)
     assert true_subject(req, _cues(), None) is None  # no truth (a live take)
+
+
+def test_targets_are_truth_only():
+    s = InstructorState(t=1.0, joints={"head": HEAD}, targets={"right": np.array([1.2, 0.1, 0.03])})
+    assert "targets" not in s.to_dict()  # the network schema has no such field
+    back = InstructorState.from_dict(s.to_dict(targets=True))
+    np.testing.assert_allclose(back.targets["right"], [1.2, 0.1, 0.03])

@@ -62,8 +62,11 @@ class InstructorState:
             raise KeyError(f"unknown joint '{name}'")
         return self.joints.get(name)
 
-    def to_dict(self) -> dict:
-        """JSON-ready form, used by the session log and the network schema."""
+    def to_dict(self, targets: bool = False) -> dict:
+        """JSON-ready form, used by the session log and the network schema.
+
+        ``targets=True`` adds the truth-only ``targets`` (a simulated take's ``/instructor/truth``,
+        so a replay scores the object shot the same way); the network schema has no such field."""
         return {
             "t": self.t,
             "joints": {k: [float(x) for x in v] for k, v in self.joints.items()},
@@ -73,7 +76,7 @@ class InstructorState:
                            for u in self.utterances],
             "image_size": list(self.image_size),
             **({"pointing": {k: float(v) for k, v in self.pointing.items()}} if self.pointing else {}),
-            **({"targets": {k: [float(x) for x in v] for k, v in self.targets.items()}} if self.targets else {}),
+            **({"targets": {k: [float(x) for x in v] for k, v in self.targets.items()}} if targets and self.targets else {}),
         }
 
     @classmethod
