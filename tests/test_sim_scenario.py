@@ -166,7 +166,7 @@ timeline:
     with pytest.raises(UserError) as e:
         Scenario.load(p)
     msg = str(e.value)
-    assert f"{p}:2:32: unknown shape 'cone'" in msg
+    assert f"{p}:2:32: unknown shape 'cone'; shapes: box, cylinder, sphere" in msg
     assert f"{p}:3:43: a box's 'size' is [x, y, z]: 3 positive numbers (m)" in msg
     assert f"{p}:4:62: unknown prop field 'color' (did you mean 'colour'?)" in msg
     assert f"{p}:5:8: prop 'mug' needs 'at'" in msg

@@ -332,6 +332,14 @@ def _point(v, loc, problems, props, dims=3):
     return None
 
 
+def _known(value, choices, what: str, loc, problems) -> bool:
+    """True when ``value`` is one of ``choices``; else a located 'unknown WHAT' problem."""
+    if value in choices:
+        return True
+    problems.add(loc, f"unknown {what} '{value}'{did_you_mean(str(value), choices)}; {what}s: {', '.join(choices)}")
+    return False
+
+
 #: colour names a prop may use (RGB, 0..1)
 COLOURS: dict[str, tuple[float, float, float]] = {
     "red": (0.85, 0.12, 0.1), "green": (0.15, 0.6, 0.2), "blue": (0.15, 0.3, 0.85), "yellow": (0.95, 0.8, 0.1),
@@ -358,9 +366,7 @@ def _prop(name: str, v, loc, problems):
     if not ok:
         return None
     shape = v["shape"]
-    if shape not in SHAPES:
-        problems.add(v.value_loc("shape"), f"unknown shape {shape!r}{did_you_mean(str(shape), SHAPES)}; "
-                     f"shapes: {', '.join(SHAPES)}")
+    if not _known(shape, SHAPES, "shape", v.value_loc("shape"), problems):
         return None
     at = v["at"]
     dims = 2 if isinstance(at, list) and len(at) == 2 else 3
@@ -398,9 +404,7 @@ def _action(entry, loc, problems, props, cursor) -> Action | None:
         problems.add(loc, "each timeline entry must be a mapping with 'do: ACTION'")
         return None
     kind = entry["do"]
-    if kind not in ACTIONS:
-        problems.add(entry.value_loc("do"), f"unknown action '{kind}'{did_you_mean(str(kind), ACTIONS)}; "
-                     f"actions: {', '.join(ACTIONS)}")
+    if not _known(kind, ACTIONS, "action", entry.value_loc("do"), problems):
         return None
     blocking, spec = ACTIONS[kind]
     ok = True
