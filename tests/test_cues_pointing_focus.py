@@ -115,3 +115,18 @@ timeline:
     assert all(c.flag("point_right") for c in during)
     assert all(c.point("pointing_focus") is not None for c in during)
     assert all(np.linalg.norm(c.point("pointing_focus") - sc.props["cup"]) < 0.02 for c in during)
+
+
+def test_facing_the_camera_is_not_watching_the_hands_in_front_of_it():
+    from stargazer.cues.detect_body import Facing
+    from stargazer.cues.state import InstructorState
+
+    head = np.array([1.7, 0.0, 0.6])
+    hands = np.array([1.3, 0.0, 0.1])
+    cam_behind_hands = head + 1.6 * (hands - head) / np.linalg.norm(hands - head) + [0.0, 0.08, 0.0]
+    look = lambda p: (p - head) / np.linalg.norm(p - head)  # noqa: E731
+    # watching the hands with the camera 3 deg behind them: not facing; without the hands known, facing
+    for at, known, expect in ((hands, hands, False), (hands, None, True), (cam_behind_hands, hands, True)):
+        f = Facing(20.0, 28.0, 0.0, [0.55, 0.0, 0.45], hands_margin_deg=2.0)
+        s = InstructorState(t=0.0, joints={"head": head}, head_direction=look(at))
+        assert bool(f.update(s, cam_behind_hands, known)) is expect, (at, known)

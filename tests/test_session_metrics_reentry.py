@@ -1,5 +1,6 @@
 """metrics.json: re-entry latency, framing error after the shot settles, settle times (#14)."""
 
+import numpy as np
 import pytest
 
 from stargazer.session.outputs.metrics import SETTLE_TARGET_S, compute_metrics
@@ -42,3 +43,22 @@ def test_settled_framing_error_leaves_out_the_move_in():
     assert obj["settle_s_p50"] == pytest.approx((0.5 + 3.0) / 2)
     one = compute_metrics({**_records(), "/director/shot": _records()["/director/shot"][:2]}, duration=5.0)
     assert one["kinds"]["object"]["framing_error_settled_p95"] == pytest.approx(0.01)  # settled at 0.5 s
+
+
+def test_high_angle_reports_the_camera_pitch_of_each_interval():
+    from stargazer.robot.kinematics import NEUTRAL_Q, default_kinematics
+
+    kin = default_kinematics()
+    q = np.array(NEUTRAL_Q)
+    z = kin.camera_pose(q)[:3, 2]
+    want = np.degrees(np.arcsin(-z[2]))
+    shot = lambda t, angle: {"t": t, "shot": "action", "kind": "action", "modifiers": {"angle": angle}, "cue": None}  # noqa: E731
+    recs = {"/director/shot": [shot(0.0, "standard"), shot(2.0, "high"), shot(5.0, "standard")],
+            "/planner": [{"t": k * 0.1, "status": "ok", "q": q.tolist(), "framing_error_actual": 0.0} for k in range(80)]}
+    m = compute_metrics(recs, duration=8.0)
+    (h,) = m["high_angle"]
+    assert (h["t0"], h["t1"]) == (2.0, 5.0)
+    assert h["pitch_deg_p50"] == pytest.approx(want) and h["pitch_deg_max"] == pytest.approx(want)
+    assert m["high_angle_otherwise_pitch_deg_p50"] == pytest.approx(want)
+    assert compute_metrics({**recs, "/planner": [{**p, "q": None} for p in recs["/planner"]]},
+                           duration=8.0)["high_angle"] == []  # no joint solutions kept: nothing to say
