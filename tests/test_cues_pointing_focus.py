@@ -130,3 +130,11 @@ def test_facing_the_camera_is_not_watching_the_hands_in_front_of_it():
         f = Facing(20.0, 28.0, 0.0, [0.55, 0.0, 0.45], hands_margin_deg=2.0)
         s = InstructorState(t=0.0, joints={"head": head}, head_direction=look(at))
         assert bool(f.update(s, cam_behind_hands, known)) is expect, (at, known)
+
+
+def test_a_fingertip_inside_a_prop_points_past_it():
+    board = Prop("board", "box", (0.11, 0.30, 0.01), np.array([1.36, 0.05, 0.07]), (0.7, 0.5, 0.3, 1))
+    tool = Prop.on_table("tool", "box", (0.14, 0.03, 0.02), (1.16, 0.34), (0.5, 0.5, 0.5, 1))
+    tip = np.array([1.30, 0.20, 0.07])  # the hand rests on (in) the board, pointing at the tool
+    point, name = ray_focus(tip, _aim(tip, tool.center), Scene.of([board, tool]))
+    assert name == "tool"

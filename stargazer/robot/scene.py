@@ -54,8 +54,13 @@ class Prop:
                       "sphere": lambda: self.size[0]}[self.shape]())
 
     def hit(self, origin: np.ndarray, direction: np.ndarray, margin: float = 0.0) -> float | None:
-        """Ray parameter ``s >= 0`` where ``origin + s * direction`` (unit) first meets the prop
-        grown by ``margin`` on every side; None when it misses."""
+        """Ray parameter ``s > 0`` where ``origin + s * direction`` (unit) first meets the prop
+        grown by ``margin`` on every side; None when it misses, or when the ray starts inside it
+        (a fingertip on or in a prop points past it, not at it)."""
+        s = self._entry(origin, direction, margin)
+        return None if s is None or s <= 1e-9 else s
+
+    def _entry(self, origin, direction, margin: float) -> float | None:
         o = np.asarray(origin, float) - self.center
         d = np.asarray(direction, float)
         if self.shape == "sphere":
