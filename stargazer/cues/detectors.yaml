@@ -16,10 +16,19 @@ torso:
 pointing:
   threshold: 0.85          # classifier confidence for a pointing frame
   release_threshold: 0.5   # below this a frame counts against pointing (hysteresis band between)
-  on_frames: 3             # consecutive pointing frames to switch on (prototype: about 7)
+  on_frames: 6             # consecutive pointing frames to switch on (prototype: about 7; 3 let a working
+                           # hand that flickers through a point-like pose cut to the object shot)
   off_frames: 4            # consecutive non-pointing frames to switch off (prototype: about 10)
   hold_missing_s: 0.25     # landmarks lost for less than this keep the state
-  focus_distance: 0.12     # pointing focus: this far beyond the fingertip along wrist -> tip
+  focus: ray               # pointing_focus: 'ray' = what the wrist -> tip ray meets (a prop's centre or the
+                           # table top), the paper's point below when it meets nothing; 'paper' = always
+                           # the paper's point (focus_distance beyond the fingertip)
+  focus_distance: 0.12     # the paper's focus: this far beyond the fingertip along wrist -> tip
+  ray_range: 1.5           # the ray looks this far from the fingertip (m)
+  ray_margin: 0.03         # a prop grown by this on every side counts as hit (sensor noise on the finger)
+  ray_still_speed: 0.15    # the ray's focus moves only while the fingertip is slower than this (m/s): a hand
+                           # pulling back out of a point sweeps its ray across the bench
+  focus_hold_s: 1.5        # wrist and fingertip both lost while the point cue stays on: hold the last focus this long
 
 raise_hand:
   margin: 0.05             # hand tip this far above its shoulder
@@ -50,6 +59,8 @@ facing:
   release_deg: 28.0
   debounce_s: 0.25
   camera: [0.55, 0.0, 0.45] # where the robot camera is when the caller does not say
+  hands_margin_deg: 5.0    # the face must point this much nearer the camera than the hands (a camera close
+                           # in front of the hands is where someone watching their hands looks anyway)
 
 speech:
   hold_s: 0.6              # speech_* flags stay true this long after an utterance is classified

@@ -56,14 +56,20 @@ class InstructorState:
     #: seconds from the frame's capture (``t``) to this state being ready, when the sensor
     #: measured it (the camera source of :mod:`stargazer.sensing` does)
     latency: float | None = None
+    #: side -> what that hand really points at (a simulated instructor's ground truth, for
+    #: scoring; sensors never fill it)
+    targets: Mapping[str, np.ndarray] = field(default_factory=dict)
 
     def joint(self, name: str) -> np.ndarray | None:
         if name not in JOINTS:
             raise KeyError(f"unknown joint '{name}'")
         return self.joints.get(name)
 
-    def to_dict(self) -> dict:
-        """JSON-ready form, used by the session log and the network schema."""
+    def to_dict(self, targets: bool = False) -> dict:
+        """JSON-ready form, used by the session log and the network schema.
+
+        ``targets=True`` adds the truth-only ``targets`` (a simulated take's ``/instructor/truth``,
+        so a replay scores the object shot the same way); the network schema has no such field."""
         return {
             "t": self.t,
             "joints": {k: [float(x) for x in v] for k, v in self.joints.items()},
@@ -74,6 +80,7 @@ class InstructorState:
             "image_size": list(self.image_size),
             **({"pointing": {k: float(v) for k, v in self.pointing.items()}} if self.pointing else {}),
             **({"latency": round(float(self.latency), 6)} if self.latency is not None else {}),
+            **({"targets": {k: [float(x) for x in v] for k, v in self.targets.items()}} if targets and self.targets else {}),
         }
 
     @classmethod
@@ -87,4 +94,5 @@ class InstructorState:
             image_size=tuple(d.get("image_size", (1280, 720))),
             pointing={k: float(v) for k, v in d.get("pointing", {}).items()},
             latency=None if d.get("latency") is None else float(d["latency"]),
+            targets={k: np.asarray(v, float) for k, v in d.get("targets", {}).items()},
         )

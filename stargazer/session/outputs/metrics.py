@@ -15,9 +15,14 @@ What is measured:
   against the sensed subject the planner framed; in a simulated take also
   ``framing_error_truth_p50/p95``, against where the subject really was (sensor noise and
   latency included: what the viewer sees);
+  ``framing_error_settled_p50/p95`` (and ``framing_error_truth_settled_p50/p95``) count only
+  the samples after the shot has settled (from ``settle_s`` after its change on; a shot that
+  never settles counts from ``SETTLE_TARGET_S`` on), and ``settle_s_p50/p95`` its entries;
 * ``transitions``: every shot change with the cue that caused it, ``latency_s`` from that
   cue's rising edge in ``/cues`` to the change, and ``settle_s`` from the change to the first
-  framing error within ``settle_tolerance``;
+  framing error within ``settle_tolerance``.  A change whose cue last rose before the previous
+  shot began (typically back into a shot that was left while its cue stayed on) is a
+  ``reentry``: its latency runs from the previous shot's start, not from that old edge;
 * ``agreement``: fraction of the take in which the active shot kind (or name) matches the
   scenario's expected shot (``/expected``);
 * ``modifier_agreement`` (when the scenario's expected modifiers are known: the
@@ -25,6 +30,9 @@ What is measured:
   fraction of the take in which the framing, the angle, and both together match the expected
   ones; ``false_modifier_activations`` / ``false_modifier_activations_per_min``: times the take
   went tight or high where the scenario never asked for it (see :func:`modifier_agreement`);
+* ``high_angle``: every interval with the ``high`` angle modifier, the camera's pitch below the
+  horizontal (degrees, from the planner's joint solution) p50 and max, and ``pitch_deg_p50``
+  of the rest of the take beside them (``high_angle_otherwise_pitch_deg_p50``);
 * ``planner``: solve time p50/p99, failures (status other than ``ok``);
 * ``limits``: 1 kHz limit violations (from :class:`~stargazer.robot.limits_check.LimitMonitor`);
 * ``recoveries``: times the arm had to stop (``/session/event`` kind ``stop``), by reason.
@@ -41,6 +49,8 @@ from typing import Iterable, Mapping
 import numpy as np
 
 SETTLE_TOLERANCE = 0.05
+#: a shot that never settles is scored from this long after its change on
+SETTLE_TARGET_S = 0.8
 
 
 def _pct(values: Iterable[float], q: float) -> float | None:
@@ -182,6 +192,39 @@ def _cue_fired(edges: dict[str, list[float]], cue: str | None, t: float) -> floa
     return best
 
 
+def _pitch_deg(kin, q) -> float | None:
+    try:
+        z = kin.camera_pose(np.asarray(q, float))[:3, 2]
+    except Exception:
+        return None
+    return float(np.degrees(np.arcsin(np.clip(-z[2], -1.0, 1.0))))
+
+
+def _high_angle(intervals, planner, ptimes) -> tuple[list[dict], float | None]:
+    """The camera's pitch over each ``high``-angle interval, and its median elsewhere."""
+    spans: list[list[float]] = []
+    for t0, t1, rec in intervals:
+        if (rec.get("modifiers") or {}).get("angle") == "high":
+            if spans and abs(spans[-1][1] - t0) < 1e-9:
+                spans[-1][1] = t1
+            else:
+                spans.append([t0, t1])
+    if not planner or not any(p.get("q") is not None for p in planner):
+        return [], None
+    from ...robot.kinematics import default_kinematics
+
+    kin = default_kinematics()
+    out = []
+    for t0, t1 in spans:
+        i0, i1 = bisect.bisect_left(ptimes, t0 - 1e-9), bisect.bisect_left(ptimes, t1 - 1e-9)
+        pitch = [_pitch_deg(kin, planner[i]["q"]) for i in range(i0, i1) if planner[i].get("q") is not None]
+        out.append({"t0": round(t0, 3), "t1": round(t1, 3), "pitch_deg_p50": _pct(pitch, 50),
+                    "pitch_deg_max": max((x for x in pitch if x is not None), default=None)})
+    rest = [i for i, t in enumerate(ptimes) if not any(a <= t < b for a, b in spans)][::10]  # a sample a second
+    other = _pct([_pitch_deg(kin, planner[i]["q"]) for i in rest if planner[i].get("q") is not None], 50)
+    return out, other
+
+
 def compute_metrics(
     records: Mapping[str, list[dict]],
     *,
@@ -200,51 +243,80 @@ def compute_metrics(
     duration = float(duration)
 
     intervals = shot_intervals(shots, duration)
-    # planner samples, grouped by the shot that was active
     ptimes = [float(p["t"]) for p in planner]
-    per_shot: dict[str, dict] = {}
-    per_kind: dict[str, dict] = {}
-    for t0, t1, rec in intervals:
-        for key, table in ((rec.get("shot", "?"), per_shot), (rec.get("kind", "?"), per_kind)):
-            e = table.setdefault(key, {"time_s": 0.0, "_err": [], "_truth": []})
-            e["time_s"] += t1 - t0
-            i0, i1 = bisect.bisect_left(ptimes, t0 - 1e-9), bisect.bisect_left(ptimes, t1 - 1e-9)
-            e["_err"].extend(planner[i].get("framing_error_actual") for i in range(i0, i1))
-            e["_truth"].extend(planner[i].get("framing_error_truth") for i in range(i0, i1))
-    for table in (per_shot, per_kind):
-        for e in table.values():
-            errs, truth = e.pop("_err"), e.pop("_truth")
-            e["time_s"] = round(e["time_s"], 4)
-            e["framing_error_p50"] = _pct(errs, 50)
-            e["framing_error_p95"] = _pct(errs, 95)
-            e["samples"] = sum(1 for x in errs if x is not None)
-            if any(x is not None for x in truth):  # a simulated take: against the true subject too
-                e["framing_error_truth_p50"] = _pct(truth, 50)
-                e["framing_error_truth_p95"] = _pct(truth, 95)
 
-    # transitions
-    edges = _rising_edges(cues)
-    transitions = []
+    # shot changes, each with the time it took to settle
     changes = [iv for k, iv in enumerate(intervals) if k == 0 or iv[2].get("shot") != intervals[k - 1][2].get("shot")]
-    for i in range(1, len(changes)):
-        t0, _, rec = changes[i]
+    settles: list[float | None] = []
+    for i, (t0, _, rec) in enumerate(changes):
         t1 = changes[i + 1][0] if i + 1 < len(changes) else duration
-        prev = changes[i - 1][2]
-        cue = rec.get("cue")
-        fired = _cue_fired(edges, cue, t0)
         settle = None
         j = bisect.bisect_left(ptimes, t0 - 1e-9)
-        while j < len(planner) and ptimes[j] < t1 + 1e-9:
+        while j < len(planner) and ptimes[j] < t1 - 1e-9:  # the next shot's first sample is not this one's
             err = planner[j].get("framing_error_actual")
             if err is not None and err <= settle_tolerance:
                 settle = round(ptimes[j] - t0, 4)
                 break
             j += 1
+        settles.append(settle)
+    change_t = [c[0] for c in changes]
+
+    # planner samples, grouped by the shot that was active
+    per_shot: dict[str, dict] = {}
+    per_kind: dict[str, dict] = {}
+    for t0, t1, rec in intervals:
+        k = bisect.bisect_right(change_t, t0 + 1e-9) - 1
+        settle = settles[k] if k >= 0 else None
+        settled_from = (change_t[k] if k >= 0 else t0) + (settle if settle is not None else SETTLE_TARGET_S)
+        for key, table in ((rec.get("shot", "?"), per_shot), (rec.get("kind", "?"), per_kind)):
+            e = table.setdefault(key, {"time_s": 0.0, "_err": [], "_truth": [], "_serr": [], "_struth": [],
+                                       "_settle": []})
+            e["time_s"] += t1 - t0
+            i0, i1 = bisect.bisect_left(ptimes, t0 - 1e-9), bisect.bisect_left(ptimes, t1 - 1e-9)
+            e["_err"].extend(planner[i].get("framing_error_actual") for i in range(i0, i1))
+            e["_truth"].extend(planner[i].get("framing_error_truth") for i in range(i0, i1))
+            s0 = max(i0, bisect.bisect_left(ptimes, settled_from - 1e-9))
+            e["_serr"].extend(planner[i].get("framing_error_actual") for i in range(s0, i1))
+            e["_struth"].extend(planner[i].get("framing_error_truth") for i in range(s0, i1))
+            if k >= 0 and abs(change_t[k] - t0) < 1e-9 and k > 0:
+                e["_settle"].append(settle if settle is not None else t1 - t0)
+    for table in (per_shot, per_kind):
+        for e in table.values():
+            errs, truth = e.pop("_err"), e.pop("_truth")
+            serr, struth, sett = e.pop("_serr"), e.pop("_struth"), e.pop("_settle")
+            e["time_s"] = round(e["time_s"], 4)
+            e["framing_error_p50"] = _pct(errs, 50)
+            e["framing_error_p95"] = _pct(errs, 95)
+            e["framing_error_settled_p50"] = _pct(serr, 50)
+            e["framing_error_settled_p95"] = _pct(serr, 95)
+            e["settle_s_p50"] = _pct(sett, 50)
+            e["settle_s_p95"] = _pct(sett, 95)
+            e["samples"] = sum(1 for x in errs if x is not None)
+            if any(x is not None for x in truth):  # a simulated take: against the true subject too
+                e["framing_error_truth_p50"] = _pct(truth, 50)
+                e["framing_error_truth_p95"] = _pct(truth, 95)
+                e["framing_error_truth_settled_p50"] = _pct(struth, 50)
+                e["framing_error_truth_settled_p95"] = _pct(struth, 95)
+
+    # transitions
+    edges = _rising_edges(cues)
+    transitions = []
+    for i in range(1, len(changes)):
+        t0, _, rec = changes[i]
+        prev = changes[i - 1][2]
+        cue = rec.get("cue")
+        fired = _cue_fired(edges, cue, t0)
+        reentry = False
+        if fired is not None and fired < changes[i - 1][0] - 1e-9:
+            # the cue rose before the previous shot began and has not risen since: this change
+            # answers the previous shot ending (a re-entry), not that old edge
+            fired, reentry = changes[i - 1][0], True
         transitions.append({
             "t": round(t0, 4), "cue": cue, "from": prev.get("shot"), "to": rec.get("shot"),
             "from_kind": prev.get("kind"), "to_kind": rec.get("kind"),
             "latency_s": None if fired is None else round(t0 - fired, 4),
-            "settle_s": settle,
+            "settle_s": settles[i],
+            **({"reentry": True} if reentry else {}),
         })
 
     # agreement with the scenario's expected shots, sampled every 10 ms
@@ -265,6 +337,8 @@ def compute_metrics(
             if have is not None and want in (have.get("kind"), have.get("shot")):
                 hit += 1
         agreement = hit / n if n else None
+
+    high, otherwise = _high_angle(intervals, planner, ptimes)
 
     solve = [float(p.get("solve_ms") or 0.0) for p in planner]
     statuses: dict[str, int] = {}
@@ -289,6 +363,8 @@ def compute_metrics(
         "shots": per_shot,
         "kinds": per_kind,
         "transitions": transitions,
+        "high_angle": high,
+        "high_angle_otherwise_pitch_deg_p50": otherwise,
         "planner": {
             "solve_ms_p50": _pct(solve, 50),
             "solve_ms_p99": _pct(solve, 99),
