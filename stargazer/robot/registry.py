@@ -15,10 +15,10 @@ from typing import Callable
 from ..errors import UserError
 
 
-def _pybullet(*, render_size=(640, 360), egl: bool = False, **_ignored):
+def _pybullet(*, render_size=(640, 360), egl: bool = False, scene=None, **_ignored):
     from .pybullet_backend import PyBulletBackend
 
-    return PyBulletBackend(render_size=tuple(render_size), egl=egl)
+    return PyBulletBackend(render_size=tuple(render_size), egl=egl, scene=scene)
 
 
 def _franka(*, host: str | None = None, yes: bool = False, allow_no_realtime: bool = False,

@@ -84,11 +84,11 @@ def build_session(cfg: SessionConfig, source=None, *, backend=None, planner=None
         except Exception as err:
             print(f"warning: speech intent model not preloaded ({type(err).__name__}: {err})", file=sys.stderr)
             intent = None
-        detector = CueDetector(cfg.detectors, intent_classifier=intent)
+        detector = CueDetector(cfg.detectors, intent_classifier=intent, scene=source.scene)
     if planner is None:
         live = cfg.realtime or source.live or cfg.backend == "franka"
         planner = make_planner(cfg.planner, kin, realtime=live)
     if backend is None:
-        backend = make_backend(cfg.backend, **backend_settings(cfg))
+        backend = make_backend(cfg.backend, scene=source.scene, **backend_settings(cfg))
     return Session(cfg, source=source, detector=detector, director=director, planner=planner, backend=backend,
                    kin=kin, monitor=monitor, shots=shots)

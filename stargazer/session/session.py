@@ -292,6 +292,7 @@ class Session:
             q_meas, dq_meas = cur.q, cur.dq
         T = self.kin.camera_pose(q_meas)
         self._camera_pos = T[:3, 3].copy()
+        self.source.observe_camera(self._camera_pos)  # a simulated instructor looks at the real lens
         err_actual = err_truth = None
         if req is not None:
             err_actual = framing_error(T, req)
@@ -307,7 +308,7 @@ class Session:
             "cost": None if res is None or not math.isfinite(res.cost) else float(res.cost),
             "shot": None if self._dout is None else self._dout.shot,
         }
-        self._emit("/planner", rec, keep={k: rec[k] for k in ("t", "status", "solve_ms", "framing_error_actual",
+        self._emit("/planner", rec, keep={k: rec[k] for k in ("t", "status", "solve_ms", "framing_error_actual", "q",
                                                               "framing_error_truth", "shot")})
         self._emit("/robot/state", {"t": t, "q": np.round(q_meas, 6).tolist(), "dq": np.round(dq_meas, 6).tolist()})
         self.scene.plan(t, req, res, q_meas, self.keepout)  # frustum, subject, horizon, keep-out (never raises)
@@ -353,7 +354,7 @@ class Session:
                 return None
             from .outputs.truth import true_subject
 
-            p = true_subject(req, self._cues, truth)
+            p = true_subject(req, self._cues, truth, scene=self.source.scene)
             return None if p is None else framing_error(camera_T, req, subject=p)
         except Exception as err:  # scoring never stops the take
             self._fault(t, "truth", err)
@@ -385,7 +386,7 @@ class Session:
         monitor_frames = self.monitor is not None and self.monitor.wants_frames
         self.frames = Frames(cfg, self.out, emit=self._emit, faults=self._fault, events=self._event,
                              publish=self._publish, monitor_frames=monitor_frames, clock=lambda: self.t_now,
-                             scene=self.scene)
+                             scene=self.scene, props=self.source.scene)
         try:
             self.frames.open(self.backend.name, outputs)
         except Exception:
@@ -401,6 +402,7 @@ class Session:
                                     write=self.log.write, log_commands=cfg.log_commands)
         self.controls = LiveControls(self.monitor, self.director, events=self._event)
         self._camera_pos = self.kin.camera_pose(self.q0)[:3, 3]
+        self.source.observe_camera(self._camera_pos)
         self._cues = None
         self._dout = None
         self._request = None
@@ -457,9 +459,10 @@ class Session:
                                             count=self._skips)
                     wall = time.perf_counter() - wall0
                     bar.update(t, note=f"{t / wall:.1f}x real time" if wall > 0 else "")
-                if sched.frame(i) and self.monitor is not None and self.monitor.wants_frames and sched.frames % 3 == 1:
+                frame_due = sched.frame(i)  # (advances the frame schedule: ask once per step)
+                if frame_due and self.monitor is not None and self.monitor.wants_frames and sched.frames % 3 == 1:
                     self._publish_sensing(t)
-                if sched.frame(i):
+                if frame_due:
                     # a live take keeps the wall clock: the pictures give, never the control loop or the cues
                     behind = paced and (time.perf_counter() - wall0) - t > frame_budget
                     if behind or (paced and self.frames.busy()):

@@ -43,6 +43,8 @@ class InstructorSource(Protocol):
     stats: dict = {}
     #: the scenario the take follows (a Scenario, or its name), for the expected shots and modifiers
     scenario = None
+    #: what stands on the bench (a :class:`~stargazer.robot.scene.Scene`: drawn, met by the pointing ray), or None
+    scene = None
 
     def poll(self, t: float) -> list:
         """The frames (``InstructorState``) that arrived up to ``t``, oldest first."""
@@ -66,6 +68,10 @@ class InstructorSource(Protocol):
 
     def rebase(self, t: float) -> None:
         """Session time ``t`` is now again (after a pause): a live source re-anchors its stamps."""
+        return None
+
+    def observe_camera(self, position) -> None:
+        """Where the robot camera is now (a simulated instructor looks at the real lens)."""
         return None
 
     def preview(self):
@@ -168,7 +174,7 @@ def _none(self, *a, **k):
 
 def as_source(src):
     return _adapt(src, "InstructorSource", {"name": "?", "duration": None, "live": False, "provides_cues": False,
-                                          "stats": {}, "scenario": None, "cues_at": _none, "truth": _none, "expected": _none,
+                                          "stats": {}, "scenario": None, "scene": None, "cues_at": _none, "observe_camera": _none, "truth": _none, "expected": _none,
                                           "sensor_model": _none, "rebase": _none, "preview": _none, "close": _none})
 
 

@@ -35,6 +35,13 @@ class ScenarioSource(InstructorSource):
     def expected(self, t: float) -> str | None:
         return self.scenario.expected_shot(t)
 
+    @property
+    def scene(self):
+        return getattr(self.scenario, "scene", None)
+
+    def observe_camera(self, position) -> None:
+        self.instructor.camera_position = None if position is None else position.copy()
+
     def sensor_model(self) -> dict | None:
         model = getattr(self.instructor, "sensor", None)
         return dataclasses.asdict(model) if model is not None and dataclasses.is_dataclass(model) else None

@@ -31,7 +31,7 @@ def fov_deg(zoom: float) -> float:
 
 class Frames:
     def __init__(self, cfg, out: Path, *, emit: Callable, faults: Callable, events: Callable, publish: Callable,
-                 monitor_frames: bool, clock: Callable[[], float], scene=None):
+                 monitor_frames: bool, clock: Callable[[], float], scene=None, props=None):
         self.cfg = cfg
         self.out = Path(out)
         self._emit = emit
@@ -43,6 +43,8 @@ class Frames:
         self._clock = clock
         #: a :class:`~.foxglove.FoxgloveScene` that keeps every Nth picture, small, in the log
         self.scene = scene
+        #: what stands on the bench (:class:`~stargazer.robot.scene.Scene`), drawn by the render worker
+        self.props = props
         self._log_pending: dict[int, tuple[float, float, tuple[int, int]]] = {}  # index -> (t, zoom, size)
         self.recorder = self.overlay_recorder = self.render_worker = None
         self.camera = None
@@ -77,7 +79,8 @@ class Frames:
             try:
                 from .render import RenderWorker
 
-                self.render_worker = RenderWorker(self.out, fps=cfg.fps, size=tuple(cfg.size), overlay=cfg.overlay)
+                self.render_worker = RenderWorker(self.out, fps=cfg.fps, size=tuple(cfg.size), overlay=cfg.overlay,
+                                                  scene=self.props)
                 outputs["video"] = self.out / "video.mp4"
                 if cfg.overlay:
                     outputs["video_overlay"] = self.out / "video_overlay.mp4"
@@ -162,7 +165,7 @@ class Frames:
             truth = source.truth(t)
         except Exception as err:
             self._fault(t, "source", err)
-        truth_d = None if truth is None else truth.to_dict()
+        truth_d = None if truth is None else truth.to_dict(targets=True)  # what the hand really points at, for scoring
         if truth_d is not None:
             self._emit("/instructor/truth", truth_d)
         target_zoom = float(getattr(request, "zoom", 1.0) or 1.0)

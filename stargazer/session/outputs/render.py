@@ -47,10 +47,10 @@ def _serve(address: str, authkey: bytes) -> None:
     from .video import VideoRecorder, draw_overlay
 
     conn = Client(address, authkey=authkey)
-    out_dir, fps, size, overlay = conn.recv()
+    out_dir, fps, size, overlay, scene = conn.recv()
     frames = 0
     try:
-        backend = PyBulletBackend(render_size=tuple(size))
+        backend = PyBulletBackend(render_size=tuple(size), scene=scene)  # the scenario's props, as in process
         rec = VideoRecorder(Path(out_dir) / "video.mp4", fps=fps, size=tuple(size), fill_gaps=True)
         over = VideoRecorder(Path(out_dir) / "video_overlay.mp4", fps=fps, size=tuple(size), fill_gaps=True) \
             if overlay else None
@@ -100,7 +100,7 @@ def _serve(address: str, authkey: bytes) -> None:
 
 class RenderWorker:
     def __init__(self, out_dir, fps: float, size=(640, 360), overlay: bool = True, depth: int = 8,
-                 start_timeout: float = 60.0):
+                 start_timeout: float = 60.0, scene=None):
         self.errors: list[str] = []
         self._jpegs: list[tuple[int, bytes]] = []
         self._log_jpegs: list[tuple[int, bytes]] = []
@@ -127,7 +127,7 @@ class RenderWorker:
             raise RuntimeError(f"render worker did not start: {err}") from None
         finally:
             listener.close()
-        self._conn.send((str(out_dir), float(fps), tuple(size), bool(overlay)))
+        self._conn.send((str(out_dir), float(fps), tuple(size), bool(overlay), scene))
         msg = self._recv(start_timeout)
         if msg is None or msg[0] != "ready":
             self.proc.kill()
