@@ -21,11 +21,12 @@ def _take(tmp_path, name, *extra, duration=17.5):
 @pytest.mark.slow
 def test_a_detectors_file_changes_what_the_cues_see(tmp_path):
     # smoke raises the left hand at about 14 s: the instructor shot.  A raise-hand margin of 1 m
-    # above the shoulder cannot be met, so with that file the take never cuts to the instructor
+    # above the shoulder cannot be met, so with that file the take never cuts to the instructor.
+    # The paper's tree: the default one also cuts to the instructor when they look at the camera
     det = tmp_path / "strict.yaml"
     det.write_text("raise_hand:\n  margin: 1.0\n")
-    default_out, _ = _take(tmp_path, "default")
-    strict_out, m = _take(tmp_path, "strict", "--detectors", str(det))
+    default_out, _ = _take(tmp_path, "default", "--tree", "trees/paper.yaml")
+    strict_out, m = _take(tmp_path, "strict", "--tree", "trees/paper.yaml", "--detectors", str(det))
     kinds = lambda out: {s["kind"] for s in read_topics(out / "session.mcap", ["/director/shot"])["/director/shot"]}
     assert "instructor" in kinds(default_out)
     assert "instructor" not in kinds(strict_out)

@@ -208,7 +208,9 @@ class Session:
         self._n_ticks += 1
         if self._n_ticks % 8 == 0:
             try:
-                res = self.director.poll_reload()
+                # a live take never waits for a parse; off the wall clock the edit lands at this
+                # tick boundary, so a --fast take stays a function of its inputs
+                res = self.director.poll_reload(wait=0.0 if self._paced else 2.0)
             except Exception as err:
                 self._fault(t, "reload", err)
                 res = None
@@ -418,7 +420,7 @@ class Session:
 
         n_steps = None if math.isinf(duration) else int(round(duration / DT))
         sched = Schedule(cfg.director_rate, self.planner.period, cfg.fps)
-        paced = cfg.realtime or self.source.live
+        paced = self._paced = cfg.realtime or self.source.live
         frame_budget = 1.0 / cfg.fps  # a live take this far behind the wall clock skips its next picture
         self._lag: list[float] = []  # seconds behind the wall clock at planner ticks (live takes)
         self._skips, self._skipped_s = 0, 0.0

@@ -95,8 +95,9 @@ class DirectorStage(Protocol):
 
     def tick(self, cues, feedback=None): ...
 
-    def poll_reload(self):
-        """None = no file changed; [] = reloaded; a list of problems = the edit was refused."""
+    def poll_reload(self, wait: float = 0.0):
+        """None = no file changed (or still parsing); [] = reloaded; a list of problems = the edit was
+        refused.  ``wait``: seconds to wait for a parse in flight (0 in a live take: never stall a tick)."""
         return None
 
     def reload(self) -> list:
