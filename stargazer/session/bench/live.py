@@ -90,8 +90,9 @@ def live_take(duration: float = 20.0, rate: float = 30.0, video: bool = True, fp
             k = 0
             while not stop.is_set():
                 t = time.monotonic() - t0
+                state = sim.truth(t % sim.scenario.duration)  # made before the send time is taken
                 sent.append(src.udp.now())
-                send_state(sock, ("127.0.0.1", port), sim.truth(t % sim.scenario.duration), seq=k)
+                send_state(sock, ("127.0.0.1", port), state, seq=k)
                 k += 1
                 time.sleep(max(0.0, t0 + k / rate - time.monotonic()))
 
