@@ -441,18 +441,32 @@ class Director:
         pending = _PendingReload(target, time.monotonic())
         shots, dirs = self.shots, self.shot_dirs
 
-        def work() -> None:
+        def parse() -> None:
             try:
                 new_shots = shots
                 if reload_shots and dirs:
                     from ..shots.library import ShotLibrary
 
                     new_shots = ShotLibrary.load(*dirs)
-                pending.result = (self._check(target, new_shots), new_shots)
+                pending.result, pending.errors = (self._check(target, new_shots), new_shots), None
             except UserError as e:
-                pending.errors = str(e).splitlines()
+                pending.result, pending.errors = None, str(e).splitlines()
             except BaseException as e:  # a reload must never stop a session
-                pending.errors = [f"{target}: reload failed: {type(e).__name__}: {e}"]
+                pending.result, pending.errors = None, [f"{target}: reload failed: {type(e).__name__}: {e}"]
+
+        def work() -> None:
+            # a file that changes while it is read (an editor writing in place: truncated, then
+            # written) is read again, so a half-written file is neither an error nor a second reload
+            try:
+                for attempt in range(5):
+                    before = self._stat(self._watched_files())
+                    time.sleep(0.05)  # still being written? read it once it has stood still for 50 ms
+                    if self._stat(self._watched_files()) != before and attempt < 4:
+                        continue
+                    parse()
+                    pending.stat = self._stat(self._watched_files())
+                    if pending.stat == before:
+                        break
             finally:
                 pending.done.set()
 
@@ -472,6 +486,8 @@ class Director:
             return self.last_reload_errors
         with self._reload_lock:
             self._pending = None
+            if self._mtimes is not None and pending.stat is not None:  # the files as they were read
+                self._mtimes = {**self._mtimes, **pending.stat}
         if pending.errors is not None:
             self.last_reload_errors = pending.errors
             return self.last_reload_errors
@@ -526,6 +542,8 @@ class _PendingReload:
     done: threading.Event = field(default_factory=threading.Event)
     result: Any = None
     errors: list[str] | None = None
+    #: the watched files as they were when they were last read (size + mtime)
+    stat: dict | None = None
 
 
 _NOTHING = object()
