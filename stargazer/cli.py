@@ -31,11 +31,15 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The whole command line; with ``only``, just that command's module is imported (the others
+    are listed by name and help), so ``stargazer tree check`` does not pay for pinocchio and scipy."""
     parser = argparse.ArgumentParser(prog="stargazer", description="Stargazer: a camera robot that follows an instructor's cues.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
+        if only is not None and name != only:
+            continue
         try:
             mod = importlib.import_module(module)
         except ModuleNotFoundError as err:
@@ -49,7 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    first = (sys.argv[1:] if argv is None else argv)[:1]
+    parser = build_parser(only=first[0] if first and first[0] in COMMANDS else "")
     args = parser.parse_args(argv)
     if not args.command:
         parser.print_help()

@@ -45,3 +45,15 @@ def test_monitor_node_with_a_camera_it_cannot_open_is_one_line(tmp_path):
     assert "cannot open camera source" in out.stderr and "Traceback" not in out.stderr
     out = run_cli("node", "monitor", "--size", "10")
     assert out.returncode == 2 and "expected WIDTHxHEIGHT" in out.stderr
+
+
+def test_checking_a_file_does_not_load_the_robot_the_planner_or_scipy():
+    """``stargazer tree check`` and ``run``'s file checks answer within a second: the command line
+    imports only the chosen command's module, and the session and robot packages load lazily."""
+    import subprocess
+    import sys
+
+    code = ("import sys; import stargazer.cli as c; c.build_parser(only='tree'); c.build_parser(only='run'); "
+            "print(sorted(m for m in ('scipy', 'pinocchio', 'casadi', 'pybullet', 'torch') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

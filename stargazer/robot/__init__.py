@@ -8,11 +8,25 @@
 Heavy modules (pybullet, franky) are imported only when a backend is made.
 """
 
-from .backend import Backend, BackendError, JointState
-from .kinematics import NEUTRAL_Q, Limits, PandaKinematics, default_kinematics
-from .limits_check import LimitMonitor, SafetyGate
-from .registry import BACKENDS, make_backend
-from .smoother import CAMERA_SCALE, NO_SCALE, JointSmoother, SafetyScale, SmootherOutput, camera_limits
+import importlib
+
+#: name -> the submodule that defines it; imported on first use (PEP 562), so importing one
+#: light submodule (``stargazer.robot.registry``, say) does not load pinocchio and scipy
+_WHERE = {
+    "Backend": "backend", "BackendError": "backend", "JointState": "backend",
+    "NEUTRAL_Q": "kinematics", "Limits": "kinematics", "PandaKinematics": "kinematics", "default_kinematics": "kinematics",
+    "LimitMonitor": "limits_check", "SafetyGate": "limits_check",
+    "BACKENDS": "registry", "make_backend": "registry",
+    "CAMERA_SCALE": "smoother", "NO_SCALE": "smoother", "JointSmoother": "smoother", "SafetyScale": "smoother",
+    "SmootherOutput": "smoother", "camera_limits": "smoother",
+}
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "Backend", "BackendError", "JointState", "NEUTRAL_Q", "Limits", "PandaKinematics", "default_kinematics",

@@ -11,10 +11,22 @@ the run loop (``session.py`` with ``schedule.py``, ``stages.py``, ``controls.py`
 camera monitor), ``nodes/`` (the stages as Zenoh processes), ``faults/`` and ``bench/``.
 """
 
-from .build import DEFAULT_TREE, build_session, resolve_tree
-from .config import SessionConfig, SessionResult
-from .inputs import LogSource, ScenarioSource, UdpSource, open_source
-from .session import Session
+import importlib
+
+#: name -> the module that defines it, imported on first use (PEP 562): the command line imports
+#: ``stargazer.session.cli_run`` without loading the planner, the robot and scipy
+_WHERE = {
+    "build_session": "build", "DEFAULT_TREE": "trees", "resolve_tree": "trees",
+    "SessionConfig": "config", "SessionResult": "config",
+    "LogSource": "inputs", "ScenarioSource": "inputs", "UdpSource": "inputs", "open_source": "inputs",
+    "Session": "session",
+}
 
 __all__ = ["DEFAULT_TREE", "LogSource", "ScenarioSource", "Session", "SessionConfig", "SessionResult", "UdpSource",
            "build_session", "open_source", "resolve_tree"]
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

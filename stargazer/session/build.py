@@ -16,30 +16,13 @@ from pathlib import Path
 
 from ..errors import UserError
 from ..planner.registry import make_planner
-from ..resources import bundled_dir
 from ..robot.kinematics import default_kinematics
 from ..robot.registry import make_backend
 from .config import SessionConfig
 from .inputs import ScenarioSource
 from .session import Session
 from .stages import as_source
-
-ROOT = Path(__file__).resolve().parents[2]
-#: the tree a take uses when none is named
-DEFAULT_TREE = "trees/stargazer.yaml"
-
-
-def resolve_tree(tree: str) -> Path:
-    """A tree path as given, else relative to the repository (``stargazer``, ``trees/x.yaml``)."""
-    p = Path(tree)
-    if p.exists():
-        return p
-    trees = bundled_dir("trees")
-    for cand in (ROOT / tree, trees / tree, trees / f"{tree}.yaml", trees / Path(tree).name):
-        if cand.exists():
-            return cand
-    raise UserError(f"{tree}: no such tree file")
-
+from .trees import DEFAULT_TREE, resolve_tree  # noqa: F401  (part of this module's API)
 
 def backend_settings(cfg: SessionConfig) -> dict:
     """What the backend registry's factories need from a take's configuration."""

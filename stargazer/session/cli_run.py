@@ -19,7 +19,7 @@ from pathlib import Path
 
 from ..planner.registry import PLANNERS
 from ..robot.registry import BACKENDS
-from .build import DEFAULT_TREE, resolve_tree  # noqa: F401  (the tree arguments resolve here)
+from .trees import DEFAULT_TREE, resolve_tree  # noqa: F401  (the tree arguments resolve here)
 
 
 def _size(text: str) -> tuple[int, int]:
