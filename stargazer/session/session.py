@@ -57,11 +57,10 @@ from .outputs.frames import Frames
 from .outputs.log import SessionLog, plain
 from .outputs.metrics import compute_metrics, scenario_expected_modifiers
 from .progress import Progress
-from .schedule import Schedule
+from .schedule import DT, Schedule
 from .stages import as_backend, as_detector, as_director, as_monitor, as_planner, as_source
 from .watchdog import Watchdog
 
-DT = 0.001
 
 __all__ = ["Session", "SessionConfig", "SessionResult", "DT"]
 

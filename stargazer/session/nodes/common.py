@@ -8,8 +8,7 @@ import threading
 import time
 import uuid
 
-
-DT = 0.001
+from ..schedule import DT  # noqa: F401  (the 1 ms grid every node runs on)
 
 
 def _now() -> float:
