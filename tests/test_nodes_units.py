@@ -152,6 +152,8 @@ def test_robot_node_brakes_when_plans_stop_and_resumes_when_they_return():
     th.start()
     q0 = np.asarray(NEUTRAL_Q, float)
     try:
+        assert wait_for(lambda: robot.stream is not None)  # started (imports take a while on a busy machine)
+
         def plans(seconds, seq0):
             for k in range(int(seconds * 20)):
                 q = q0 + 0.3 * np.sin(0.5 * (seq0 + k) / 20.0) * np.array([1, 0.5, 0, 0.5, 0, 0.5, 1.0])
@@ -216,3 +218,70 @@ def test_node_command_reports_bad_input_without_a_traceback(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["node", "robot", "--connect", "127.0.0.1:7447"])
     assert exc.value.code == 2 and "tcp/127.0.0.1:7447" in capsys.readouterr().err
+
+
+class _PictureSource:
+    """A live source with a picture and no instructor: what ``node sensors --camera`` sees in an empty room."""
+
+    live = True
+    duration = 1.0
+
+    def __init__(self):
+        self.img = np.zeros((48, 64, 3), np.uint8)
+        self.img[:, :32] = (255, 0, 0)  # left half red (RGB)
+        self.calls = 0
+
+    def poll(self, t):
+        return []
+
+    def preview(self):
+        self.calls += 1
+        return self.img
+
+    def expected(self, t):
+        return None
+
+    def close(self):
+        pass
+
+
+def test_sensors_node_camera_picture_reaches_the_monitor_node_and_bad_pictures_are_dropped():
+    import base64
+
+    import cv2
+    import httpx
+
+    from stargazer.session.nodes import MonitorNode
+
+    bus = LocalBus()
+    monitor = MonitorNode(bus, port=0, quiet=True, preview=False)
+    stop = threading.Event()
+    th = threading.Thread(target=lambda: monitor.run(stop=stop))
+    th.start()
+    try:
+        assert wait_for(lambda: monitor._started)
+        assert httpx.get(monitor.server.url + "sensing.jpg", timeout=5).status_code == 204  # nothing yet
+        src = _PictureSource()
+        sent = []
+        bus.subscribe("sensing", lambda tp, m: sent.append(m))
+        stats = SensorsNode(bus, src, pace=0.0, wait_director=False, quiet=True, preview_fps=5.0).run()
+        assert stats["ticks"] == 30 and stats["previews"] == 5 == len(sent) == src.calls  # 5 Hz of a 30 Hz tick
+        assert [m["t"] for m in sent] == pytest.approx([0.0, 0.2, 0.4, 0.6, 0.8])
+        assert monitor.stats["sensing"] == 5
+        r = httpx.get(monitor.server.url + "sensing.jpg", timeout=5)
+        assert r.status_code == 200 and r.headers["content-type"] == "image/jpeg"
+        bgr = cv2.imdecode(np.frombuffer(r.content, np.uint8), cv2.IMREAD_COLOR)
+        assert bgr.shape == (48, 64, 3)
+        assert bgr[24, 10, 2] > 200 and bgr[24, 10, 0] < 60 and bgr[24, 50].max() < 60  # red stays left
+        before = monitor.stats["dropped_malformed"]
+        png = base64.b64encode(cv2.imencode(".png", bgr)[1].tobytes()).decode()
+        for bad in ({"t": 1}, {"jpeg": 5}, {"jpeg": "not base64!"}, {"jpeg": png},
+                    {"jpeg": "A" * (MonitorNode.max_sensing_chars + 4)}):
+            bus.publish("sensing", bad)
+        assert monitor.stats["dropped_malformed"] - before == 5 and monitor.stats["sensing"] == 5
+        assert httpx.get(monitor.server.url + "sensing.jpg", timeout=5).content == r.content  # the last good one stays
+        quiet = SensorsNode(bus, _PictureSource(), pace=0.0, wait_director=False, quiet=True, preview_fps=0).run()
+        assert "previews" not in quiet and monitor.stats["sensing"] == 5
+    finally:
+        stop.set()
+        th.join(10)

@@ -2,6 +2,7 @@
 
     rgb, det = source.latest                  # CameraInstructorSource: newest processed frame
     preview = draw_detection(rgb, det)        # a copy; bones in green, hands in yellow/cyan
+    jpg = preview_jpeg(preview)               # JPEG bytes for the monitor (in process or over the bus)
 """
 
 from __future__ import annotations
@@ -42,3 +43,12 @@ def draw_detection(rgb: np.ndarray, det: Detection | None) -> np.ndarray:
         for p in lm:
             cv2.circle(out, pt(p), 2, colour, -1, cv2.LINE_AA)
     return out
+
+
+def preview_jpeg(rgb: np.ndarray, quality: int = 70) -> bytes | None:
+    """An RGB preview as JPEG bytes (what the monitor's ``/sensing.jpg`` serves), or None if it cannot be encoded."""
+    import cv2
+
+    img = np.ascontiguousarray(rgb, np.uint8)
+    ok, jpg = cv2.imencode(".jpg", cv2.cvtColor(img, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+    return jpg.tobytes() if ok else None

@@ -330,12 +330,11 @@ class Session:
             img = self.source.preview()
             if img is None:
                 return
-            import cv2
+            from ..sensing.draw import preview_jpeg
 
-            ok, jpg = cv2.imencode(".jpg", cv2.cvtColor(np.ascontiguousarray(img, np.uint8), cv2.COLOR_RGB2BGR),
-                                   [cv2.IMWRITE_JPEG_QUALITY, 70])
-            if ok:
-                self._publish("sensing", jpg.tobytes())
+            jpg = preview_jpeg(img)
+            if jpg is not None:
+                self._publish("sensing", jpg)
         except Exception as err:  # a preview never stops the take
             self._fault(t, "sensing preview", err)
 

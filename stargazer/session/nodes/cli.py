@@ -65,6 +65,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      "video file (live)")
     s.add_argument("--depth", choices=["realsense"], help="with --camera: an RGB-D camera (SRC: serial, or 0)")
     s.add_argument("--calibration", metavar="FILE", help="with --camera: the sensing camera's calibration file")
+    s.add_argument("--sensing-fps", type=float, default=5.0, metavar="FPS",
+                   help="with --camera: send the camera's picture, what it sensed drawn on, to the monitor node this "
+                   "often (default 5; 0: never)")
     s.add_argument("--udp-host", default="127.0.0.1", help="address the UDP inputs bind to")
     s.add_argument("--seed", type=int, default=0, help="seed of the simulated sensors")
     pace = s.add_mutually_exclusive_group()
@@ -213,7 +216,8 @@ def run(args) -> int:
     try:
         if role == "sensors":
             node = nodes.SensorsNode(bus, source, pace=0.0 if args.fast else float(args.speed),
-                                     wait_director=not args.no_wait, duration=args.duration, quiet=args.quiet)
+                                     wait_director=not args.no_wait, duration=args.duration, quiet=args.quiet,
+                                     preview_fps=args.sensing_fps)
             stats = node.run()
             print(f"sensors: published {stats.get('frames', 0)} frames in {stats.get('ticks', 0)} ticks", file=sys.stderr)
             return 0

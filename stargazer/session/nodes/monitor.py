@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import base64
 import collections
 import math
 import sys
@@ -18,7 +19,8 @@ class MonitorNode:
     director node has no camera: by default a local simulated workcell posed from
     ``robot/state`` (or, with no robot node, the plans' joints) and the sensed ``instructor``,
     zoomed by each ``plan``'s ``zoom``; with ``camera=SRC`` a real camera's picture;
-    ``preview=False`` for none.  It renders only when something changed, at most
+    ``preview=False`` for none.  A sensors node's camera picture (``sensing``) is served as
+    ``/sensing.jpg``, whatever the preview.  It renders only when something changed, at most
     ``preview_fps`` times a second.  ``token`` / ``tls``: see
     :class:`~stargazer.session.monitor.server.MonitorServer` (a token is made when ``host`` is not
     loopback; it is printed at start, never sent on the bus).
@@ -46,6 +48,7 @@ class MonitorNode:
         self._started = False
         for kind in self.KINDS:
             bus.subscribe(kind, self._forward)
+        bus.subscribe("sensing", self._on_sensing)
         if self.preview is not None:
             bus.subscribe("robot/state", self._on_preview_input)
             bus.subscribe("instructor", self._on_preview_input)
@@ -62,6 +65,24 @@ class MonitorNode:
             self.stats[topic] += 1
         except (ValueError, TypeError):
             self.stats["dropped_malformed"] += 1
+
+    #: the largest sensing picture accepted (base64 characters); a bigger one is dropped unread
+    max_sensing_chars = 4 << 20
+
+    def _on_sensing(self, topic: str, msg: dict) -> None:
+        """``sensing``: the sensors node's camera picture (base64 JPEG) -> ``/sensing.jpg``."""
+        b64 = msg.get("jpeg")
+        jpg = None
+        if isinstance(b64, str) and len(b64) <= self.max_sensing_chars:
+            try:
+                jpg = base64.b64decode(b64, validate=True)
+            except ValueError:
+                jpg = None
+        if not jpg or not jpg.startswith(b"\xff\xd8"):  # not a JPEG
+            self.stats["dropped_malformed"] += 1
+            return
+        self.server.publish("sensing", jpg)
+        self.stats["sensing"] += 1
 
     #: seconds without ``robot/state`` after which the plans' own joints pose the preview
     #: (a director and sensors run without a robot node)

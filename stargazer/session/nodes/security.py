@@ -42,6 +42,7 @@ FLOWS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "plan": (("director",), ("robot", "monitor")),
     "robot/state": (("robot",), ("director", "monitor")),
     "control": (("monitor",), ("director",)),
+    "sensing": (("sensors",), ("monitor",)),
     "heartbeat": (ROLES, ROLES),
 }
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import base64
 import collections
 import math
 import sys
@@ -19,12 +20,19 @@ class SensorsNode:
     or a live one (``UdpSource``).  ``pace``: 1.0 follows the wall clock, 0 publishes as fast as
     possible (lockstep still keeps the director exact).  With ``wait_director`` the node first
     waits for a director that is ready, so it gets every frame from the first.
+
+    A source with a picture (a camera, ``--camera``) also sends it on ``sensing``, what it sensed
+    drawn on, ``preview_fps`` times a second (0: never), for the monitor node's ``/sensing.jpg``.
     """
 
     def __init__(self, bus, source, *, rate: float = 30.0, pace: float = 1.0, wait_director: bool = True,
-                 duration: float | None = None, log=None, quiet: bool = False):
+                 duration: float | None = None, log=None, quiet: bool = False, preview_fps: float = 5.0):
+        from ..stages import as_source
+
         self.bus = bus
         self.source = source
+        self._preview = as_source(source).preview
+        self._preview_every = 0 if preview_fps <= 0 else max(1, round(float(rate) / float(preview_fps)))
         self.rate = float(rate)
         self.pace = float(pace)
         self.wait_director = wait_director
@@ -41,6 +49,23 @@ class SensorsNode:
     def _hb(self) -> dict:
         return {"scenario": getattr(self.source, "name", None), "duration": self.duration, "lockstep": self.lockstep,
                 "session_t": self._t, "frames": self.stats["frames"]}
+
+    def _send_preview(self, t: float, seq: int) -> None:
+        try:
+            img = self._preview()
+            if img is None:
+                return
+            from ...sensing.draw import preview_jpeg
+
+            jpg = preview_jpeg(img)
+        except Exception as err:  # a picture never stops the cues
+            self.stats["preview_errors"] += 1
+            if self.stats["preview_errors"] == 1 and not self.quiet:
+                print(f"sensors: no sensing preview: {type(err).__name__}: {err}", file=sys.stderr, flush=True)
+            return
+        if jpg is not None:
+            self.bus.publish("sensing", {"t": t, "seq": seq, "jpeg": base64.b64encode(jpg).decode("ascii")})
+            self.stats["previews"] += 1
 
     def run(self, stop: threading.Event | None = None) -> dict:
         self._stop = stop = stop or _stop_flag()
@@ -77,6 +102,8 @@ class SensorsNode:
                     d.update(seq=seq, tp=t, run=run_id, sent=_now())
                     self.bus.publish("instructor", d)
                     self.stats["frames"] += 1
+                if self._preview_every and self.stats["ticks"] % self._preview_every == 0:
+                    self._send_preview(t, seq)
                 exp = None
                 try:
                     exp = self.source.expected(t)

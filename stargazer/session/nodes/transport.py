@@ -35,7 +35,12 @@ TOPICS: dict[str, str] = {
     "clock": "sensors -> director: {t, seq, run, expected, duration[, end]} closes each director tick (lockstep)",
     "tree": "director -> monitor: Director.tree_structure() at start, after reloads, and every 2 s",
     "event": "director -> monitor: {t, kind, message} session events (stops, reloads, errors)",
+    "sensing": "sensors -> monitor: {t, seq, jpeg} the sensing camera's picture, what it sensed drawn on "
+               "(base64 JPEG, --camera only, 5 Hz; dropped under congestion)",
 }
+
+#: topics whose messages give way under congestion (pictures): a slow link drops them, never blocks
+LOSSY_TOPICS = frozenset({"sensing"})
 
 Callback = Callable[[str, dict], None]
 
@@ -100,7 +105,8 @@ class ZenohBus:
     (set ``scouting=True`` on a trusted LAN), and a peer listens only on ``listen``.
     ``secure`` (:class:`~stargazer.session.nodes.security.Credentials`) runs it over TLS with
     mutual authentication and the take's access rules (``security.acl``).  Delivery is reliable and, for the topics that
-    carry decisions, blocking under congestion, so no shot decision is lost.
+    carry decisions, blocking under congestion, so no shot decision is lost; pictures
+    (:data:`LOSSY_TOPICS`) are dropped under congestion instead.
     """
 
     def __init__(
@@ -153,8 +159,10 @@ class ZenohBus:
         pub = self._pubs.get(topic)
         if pub is None:
             z = self._zenoh
+            lossy = topic in LOSSY_TOPICS
             pub = self.session.declare_publisher(
-                self.key(topic), congestion_control=z.CongestionControl.BLOCK, reliability=z.Reliability.RELIABLE
+                self.key(topic), congestion_control=z.CongestionControl.DROP if lossy else z.CongestionControl.BLOCK,
+                reliability=z.Reliability.BEST_EFFORT if lossy else z.Reliability.RELIABLE,
             )
             self._pubs[topic] = pub
         pub.put(encode(msg))
