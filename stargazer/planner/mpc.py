@@ -109,6 +109,11 @@ class PlannerConfig:
     acceleration_fraction: float = 0.8
     #: velocity decay per step of the fallback plan
     fallback_decay: float = 0.6
+    #: how old (s) the request's subject position is when the plan starts (the sensing stack's
+    #: latency: a simulated or UDP frame is stamped on arrival, about 50 ms after capture); the
+    #: subject's velocity is carried over that time too, so the camera aims where the subject is
+    #: when it gets there (latency-compensated prediction; 0 = none)
+    latency: float = 0.0
     #: weight of the orbit reference term (used when movement == "orbit")
     orbit_weight: float = 20.0
     level_weight: float = 50.0
@@ -337,13 +342,14 @@ class CameraPlanner:
     def prediction_leads(self, tau: float | None = None) -> np.ndarray:
         """How far (s) along its measured velocity the subject is predicted at steps 1..N.
 
-        Constant velocity (``k * dt``) when ``tau`` (``CameraRequest.prediction_tau``) is
-        None; otherwise the velocity decays with that time constant, ``tau (1 - exp(-k dt /
-        tau))``, and ``tau = 0`` predicts no motion.  Hands move in short reaches, and a
+        Constant velocity (``k * dt + latency``, :attr:`PlannerConfig.latency`) when ``tau``
+        (``CameraRequest.prediction_tau``) is None; otherwise the velocity decays with that
+        time constant, ``tau (1 - exp(-(k dt + latency) / tau))``, and ``tau = 0`` predicts no
+        motion.  Hands move in short reaches, and a
         velocity estimated from noisy frames says little about where they are a second later.
         """
         cfg = self.config
-        k = np.arange(1, cfg.horizon + 1) * cfg.dt
+        k = np.arange(1, cfg.horizon + 1) * cfg.dt + max(float(cfg.latency), 0.0)
         if tau is None or not math.isfinite(tau):
             return k
         if tau <= 0:

@@ -39,20 +39,23 @@ TARGETS = {"rtf_no_video": 5.0, "rtf_video": 1.0, "rss_mb": 1536.0, "agreement":
 #: issue #14, per shot kind against the truth once settled (fractions of width) and per scenario
 KIND_TARGETS = {"settled_p50": 0.02, "settled_p95": 0.10, "settle_s_p95": 0.8, "agreement": 0.95}
 KINDS = ("action", "instructor", "object", "truck", "orbit")
+#: issue #14, the action shot ours over the baseline in the same take
+ACTION_TARGETS = {"framing_ratio": 0.5, "jerk_ratio": 0.5}
 
 
-def kind_rows(m: dict) -> list[tuple[str, float | None, float | None, float | None]]:
-    """``(kind, truth settled p50, p95, settle_s p95)`` for each shot kind the take used.
+def kind_rows(m: dict) -> list[tuple[str, float | None, float | None, float | None, float | None]]:
+    """``(kind, truth settled p50, p95, settle_s p95, camera RMS jerk)`` for each shot kind the take used.
 
     Against the truth when the take has it (simulated), else against the sensed subject."""
     rows = []
+    jerk = (m.get("camera_jerk") or {}).get("kinds") or {}
     for k in KINDS:
         e = (m.get("kinds") or {}).get(k)
         if not e:
             continue
         p50 = e.get("framing_error_truth_settled_p50", e.get("framing_error_settled_p50"))
         p95 = e.get("framing_error_truth_settled_p95", e.get("framing_error_settled_p95"))
-        rows.append((k, p50, p95, e.get("settle_s_p95")))
+        rows.append((k, p50, p95, e.get("settle_s_p95"), jerk.get(k)))
     return rows
 
 
@@ -62,8 +65,8 @@ def print_kinds(names: list[str], planners: list[str], results: dict) -> bool:
     t = KIND_TARGETS
     print(f"\nPer shot kind, framing error against the truth after the shot settled (targets p50 <= "
           f"{t['settled_p50']:.0%}, p95 <= {t['settled_p95']:.0%} of width; settle p95 <= {t['settle_s_p95']:g} s; "
-          f"agreement >= {t['agreement']:g}); ours | baseline")
-    head = f"{'scenario':12s}{'kind':12s}{'p50':>16s}{'p95':>16s}{'settle p95 s':>16s}{'agree':>14s}"
+          f"agreement >= {t['agreement']:g}); camera RMS jerk of the 1 kHz stream (m/s^3); ours | baseline")
+    head = f"{'scenario':12s}{'kind':12s}{'p50':>16s}{'p95':>16s}{'settle p95 s':>16s}{'jerk':>14s}{'agree':>14s}"
     print(head + "\n" + "-" * len(head))
     ok = True
     for name in names:
@@ -74,15 +77,55 @@ def print_kinds(names: list[str], planners: list[str], results: dict) -> bool:
             ok = False
             continue
         base = {r[0]: r for r in kind_rows(ms[1])} if len(ms) > 1 and ms[1] else {}
-        for i, (k, p50, p95, st) in enumerate(kind_rows(ms[0])):
-            b = base.get(k, (k, None, None, None))
+        for i, (k, p50, p95, st, jk) in enumerate(kind_rows(ms[0])):
+            b = base.get(k, (k, None, None, None, None))
             agree = "" if i else f"{_f(ms[0].get('agreement'), '{:.3f}')} | {_f(ms[1].get('agreement') if len(ms) > 1 and ms[1] else None, '{:.3f}')}"
             print(f"{name:12s}{k:12s}{_f(p50, '{:.1%}') + ' | ' + _f(b[1], '{:.1%}'):>16s}"
                   f"{_f(p95, '{:.1%}') + ' | ' + _f(b[2], '{:.1%}'):>16s}"
-                  f"{_f(st, '{:.2f}') + ' | ' + _f(b[3], '{:.2f}'):>16s}{agree:>14s}")
+                  f"{_f(st, '{:.2f}') + ' | ' + _f(b[3], '{:.2f}'):>16s}"
+                  f"{_f(jk, '{:.0f}') + ' | ' + _f(b[4], '{:.0f}'):>14s}{agree:>14s}")
             ok = ok and (p50 is not None and p50 <= t["settled_p50"] and p95 is not None and p95 <= t["settled_p95"]
                          and (st is None or st <= t["settle_s_p95"]))
         ok = ok and (ms[0].get("agreement") or 0) >= t["agreement"]
+    return ok
+
+
+def action_ratios(ours: dict | None, base: dict | None) -> dict:
+    """The action shot ours over the baseline in the same take: framing error p50 against the
+    truth (``truth``) and against the sensed hands (``sensed``), and camera RMS jerk (``jerk``);
+    None where a figure is missing."""
+    def fig(m, key):
+        if not m or "error" in m:
+            return None
+        if key == "jerk":
+            return ((m.get("camera_jerk") or {}).get("kinds") or {}).get("action")
+        return ((m.get("kinds") or {}).get("action") or {}).get(key)
+
+    out = {}
+    for name, key in (("truth", "framing_error_truth_p50"), ("sensed", "framing_error_p50"), ("jerk", "jerk")):
+        a, b = fig(ours, key), fig(base, key)
+        out[name] = (a, b, a / b if a is not None and b else None)
+    return out
+
+
+def print_action(names: list[str], results: dict) -> bool:
+    """The #14 action table, ours | baseline | ratio per scenario; True when every ratio meets its target."""
+    t = ACTION_TARGETS
+    print(f"\nAction shot against the baseline in the same take (targets: framing p50 against the truth <= "
+          f"{t['framing_ratio']:g}x, camera RMS jerk <= {t['jerk_ratio']:g}x); ours | baseline (ratio)")
+    head = f"{'scenario':12s}{'truth p50':>26s}{'sensed p50':>26s}{'jerk m/s^3':>22s}"
+    print(head + "\n" + "-" * len(head))
+    ok = True
+    for name in names:
+        r = action_ratios(results.get(f"{name}/mpc"), results.get(f"{name}/baseline"))
+        cells = []
+        for key, fmt, w in (("truth", "{:.2%}", 26), ("sensed", "{:.2%}", 26), ("jerk", "{:.0f}", 22)):
+            a, b, q = r[key]
+            cells.append(f"{_f(a, fmt) + ' | ' + _f(b, fmt) + ' (' + _f(q, '{:.2f}x') + ')':>{w}s}")
+        print(f"{name:12s}" + "".join(cells))
+        tr, jr = r["truth"][2], r["jerk"][2]
+        if r["truth"][0] is not None:  # a take without action shots has nothing to compare
+            ok = ok and tr is not None and tr <= t["framing_ratio"] and (jr is None or jr <= t["jerk_ratio"])
     return ok
 
 
@@ -121,7 +164,20 @@ def take(scenario: str, out: Path, planner: str = "mpc", video: bool = False, fp
         m["log_mb_per_min"] = round(m["log_mb"] / (m["duration_s"] / 60.0), 3)
     if "modifier_agreement" not in m:  # a session that does not score modifiers itself: from its log
         add_modifier_scores(m, out / "session.mcap", scenario)
+    add_camera_jerk(m, out / "session.mcap")
     return m
+
+
+def add_camera_jerk(m: dict, log: Path) -> None:
+    """Put ``camera_jerk`` (RMS m/s^3 of the 1 kHz command stream, whole take and per kind) into ``m``."""
+    from ..outputs.log import read_topics
+    from ..outputs.metrics import camera_jerk
+
+    if not log.exists():
+        return
+    topics = read_topics(log, ["/robot/command", "/director/shot"])
+    m["camera_jerk"] = camera_jerk(topics.get("/robot/command", []), topics.get("/director/shot", []),
+                                   m["duration_s"])
 
 
 def add_modifier_scores(m: dict, log: Path, scenario: str) -> None:
@@ -253,10 +309,13 @@ def run(args) -> int:
                 ok = ok and good
 
     kinds_ok = print_kinds(names, planners, results)
+    action_ok = print_action(names, results) if "baseline" in planners else None
 
     # ---- targets
     checks = [("#14: every kind settled p50 <= 2 %, p95 <= 10 %, settle p95 <= 0.8 s, agreement >= 0.95",
                kinds_ok, "")]
+    if action_ok is not None:
+        checks.append(("#14: action framing p50 (truth) <= 0.5x the baseline's, camera jerk <= 0.5x", action_ok, ""))
     m = results.get(f"{longest}/mpc") or {}
     if "error" not in m and m:
         checks.append((f"no video >= {TARGETS['rtf_no_video']:g}x real time", m["realtime_factor"] >= TARGETS["rtf_no_video"],

@@ -225,6 +225,58 @@ def _high_angle(intervals, planner, ptimes) -> tuple[list[dict], float | None]:
     return out, other
 
 
+def camera_jerk(commands: list[dict], shots: list[dict], duration: float) -> dict:
+    """RMS camera jerk (m/s^3) of the commanded 1 kHz stream, over the take and per shot kind.
+
+    ``commands`` are ``/robot/command`` batches (``t`` of the first sample, ``dt``, ``q``: the
+    joint positions sent, rounded to 1e-9 rad), ``shots`` the ``/director/shot`` records; the
+    camera position comes from the forward kinematics of every sample, its third difference
+    over ``dt^3`` is the jerk (the rounding adds about 1 m/s^3 of noise, against tens of m/s^3
+    while the camera moves).  Samples after ``duration`` (the brake to rest at the end) are left
+    out, as are the 3 samples after a gap in the stream (a stop the arm did not command)::
+
+        j = camera_jerk(topics["/robot/command"], topics["/director/shot"], 60.0)
+        j["rms"], j["kinds"]["action"]
+    """
+    ts, qs = [], []
+    for b in commands:
+        q = np.asarray(b.get("q") or [], float)
+        if q.ndim != 2 or not len(q):
+            continue
+        dt = float(b.get("dt") or 0.001)
+        ts.append(float(b["t"]) + dt * np.arange(len(q)))
+        qs.append(q)
+    if not qs:
+        return {"rms": None, "kinds": {}}
+    t = np.concatenate(ts)
+    q = np.concatenate(qs)
+    keep = t <= duration + 1e-9
+    t, q = t[keep], q[keep]
+    if len(t) < 4:
+        return {"rms": None, "kinds": {}}
+    from ...planner.casadi_fk import CameraFK
+    from ...robot.kinematics import default_kinematics
+
+    fk = CameraFK(default_kinematics()).function
+    x = np.array(fk.map(len(q))(q.T)[0]).T  # (n, 3) camera positions
+    dt = float(np.median(np.diff(t)))
+    jerk = np.diff(x, n=3, axis=0) / dt**3
+    jt = t[3:]
+    gaps = np.abs(np.diff(t) - dt) > 1e-6  # a gap between samples i and i+1
+    bad = np.zeros(len(jt), bool)
+    for k in np.nonzero(gaps)[0]:  # jerk rows k-2 .. k use the pair (k, k+1)
+        bad[max(k - 2, 0):k + 1] = True
+    j2 = np.sum(jerk**2, axis=1)
+    out = {"rms": float(math.sqrt(np.mean(j2[~bad]))) if np.any(~bad) else None, "kinds": {}}
+    for t0, t1, rec in shot_intervals(shots, duration):
+        sel = (jt >= t0) & (jt < t1) & ~bad
+        e = out["kinds"].setdefault(rec.get("kind", "?"), [0.0, 0])
+        e[0] += float(np.sum(j2[sel]))
+        e[1] += int(np.sum(sel))
+    out["kinds"] = {k: (math.sqrt(s / n) if n else None) for k, (s, n) in out["kinds"].items()}
+    return out
+
+
 def compute_metrics(
     records: Mapping[str, list[dict]],
     *,
