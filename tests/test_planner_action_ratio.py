@@ -81,3 +81,16 @@ def test_sensed_reaching_hands_do_not_fall_behind_the_baseline(planners, kin):
     ratio = ours["framing_p50"] / base["framing_p50"]
     assert ratio <= 1.5, (ours["framing_p50"], base["framing_p50"])
     assert ours["rms_jerk"] <= 0.5 * base["rms_jerk"], (ours["rms_jerk"], base["rms_jerk"])
+
+
+def test_latency_moves_the_prediction_on(planners):
+    ours = planners[0]
+    assert ours.config.latency == 0.0  # off by default (#14: the shot's velocity is too noisy for it)
+    base = ours.prediction_leads(None)
+    try:
+        ours.config.latency = 0.05
+        assert np.allclose(ours.prediction_leads(None), base + 0.05)
+        assert np.allclose(ours.prediction_leads(0.15), 0.15 * (1 - np.exp(-(base + 0.05) / 0.15)))
+        assert np.all(ours.prediction_leads(0.0) == 0.0)
+    finally:
+        ours.config.latency = 0.0

@@ -70,3 +70,21 @@ def test_action_ratios_compare_ours_with_the_baseline():
     assert r["sensed"][2] == pytest.approx(1.0)
     assert r["jerk"][2] == pytest.approx(0.25)
     assert action_ratios(ours, {"error": "exit 1"})["truth"] == (0.01, None, None)
+
+
+def test_action_distance_is_the_cameras_from_the_sensed_hands(tmp_path):
+    from stargazer.session.bench.session import action_distance
+    from stargazer.session.outputs.log import SessionLog
+
+    log = SessionLog(tmp_path / "session.mcap")
+    log.write("/director/shot", {"t": 0.0, "shot": "instructor", "kind": "instructor"})
+    log.write("/director/shot", {"t": 1.0, "shot": "action", "kind": "action"})
+    for k in range(20):
+        t = 0.1 * k
+        log.write("/instructor", {"t": t, "joints": {"hand_tip_left": [1.2, 0.1, 0.1], "hand_tip_right": [1.2, -0.1, 0.1]}})
+        # 0.5 m from the hands during the action shot, 2 m before it (not counted)
+        x = 0.7 if t >= 1.0 else -0.8
+        log.write("/planner", {"t": t, "camera_position": [x, 0.0, 0.1]})
+    log.close()
+    assert action_distance(tmp_path / "session.mcap", 2.0) == pytest.approx(0.5)
+    assert action_distance(tmp_path / "missing.mcap", 2.0) is None

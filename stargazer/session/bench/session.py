@@ -92,17 +92,20 @@ def print_kinds(names: list[str], planners: list[str], results: dict) -> bool:
 
 def action_ratios(ours: dict | None, base: dict | None) -> dict:
     """The action shot ours over the baseline in the same take: framing error p50 against the
-    truth (``truth``) and against the sensed hands (``sensed``), and camera RMS jerk (``jerk``);
-    None where a figure is missing."""
+    truth (``truth``) and against the sensed hands (``sensed``), camera RMS jerk (``jerk``) and the
+    camera's distance from the hands (``distance``); None where a figure is missing."""
     def fig(m, key):
         if not m or "error" in m:
             return None
         if key == "jerk":
             return ((m.get("camera_jerk") or {}).get("kinds") or {}).get("action")
+        if key == "distance":
+            return m.get("action_camera_distance_p50")
         return ((m.get("kinds") or {}).get("action") or {}).get(key)
 
     out = {}
-    for name, key in (("truth", "framing_error_truth_p50"), ("sensed", "framing_error_p50"), ("jerk", "jerk")):
+    for name, key in (("truth", "framing_error_truth_p50"), ("sensed", "framing_error_p50"), ("jerk", "jerk"),
+                      ("distance", "distance")):
         a, b = fig(ours, key), fig(base, key)
         out[name] = (a, b, a / b if a is not None and b else None)
     return out
@@ -112,14 +115,16 @@ def print_action(names: list[str], results: dict) -> bool:
     """The #14 action table, ours | baseline | ratio per scenario; True when every ratio meets its target."""
     t = ACTION_TARGETS
     print(f"\nAction shot against the baseline in the same take (targets: framing p50 against the truth <= "
-          f"{t['framing_ratio']:g}x, camera RMS jerk <= {t['jerk_ratio']:g}x); ours | baseline (ratio)")
-    head = f"{'scenario':12s}{'truth p50':>26s}{'sensed p50':>26s}{'jerk m/s^3':>22s}"
+          f"{t['framing_ratio']:g}x, camera RMS jerk <= {t['jerk_ratio']:g}x); ours | baseline (ratio); "
+          f"distance: camera to hands p50 (m; a camera farther back shows the same offset as a smaller error)")
+    head = f"{'scenario':12s}{'truth p50':>26s}{'sensed p50':>26s}{'jerk m/s^3':>22s}{'distance m':>22s}"
     print(head + "\n" + "-" * len(head))
     ok = True
     for name in names:
         r = action_ratios(results.get(f"{name}/mpc"), results.get(f"{name}/baseline"))
         cells = []
-        for key, fmt, w in (("truth", "{:.2%}", 26), ("sensed", "{:.2%}", 26), ("jerk", "{:.0f}", 22)):
+        for key, fmt, w in (("truth", "{:.2%}", 26), ("sensed", "{:.2%}", 26), ("jerk", "{:.0f}", 22),
+                            ("distance", "{:.2f}", 22)):
             a, b, q = r[key]
             cells.append(f"{_f(a, fmt) + ' | ' + _f(b, fmt) + ' (' + _f(q, '{:.2f}x') + ')':>{w}s}")
         print(f"{name:12s}" + "".join(cells))
@@ -168,6 +173,42 @@ def take(scenario: str, out: Path, planner: str = "mpc", video: bool = False, fp
     return m
 
 
+def action_distance(log: Path, duration: float) -> float | None:
+    """Median distance (m) from the camera to the sensed hands' midpoint while the action shot is on.
+
+    The framing error is a fraction of the frame width, so a camera that stands farther back than
+    the shot asks shows the same hand offset as a smaller error: this puts the planners' action
+    figures side by side at the distance each one really kept."""
+    import bisect
+
+    import numpy as np
+
+    from ..outputs.log import read_topics
+    from ..outputs.metrics import shot_intervals
+
+    if not log.exists():
+        return None
+    tp = read_topics(log, ["/planner", "/instructor", "/director/shot"])
+    frames = tp.get("/instructor", [])
+    ft = [float(f["t"]) for f in frames]
+    spans = [(a, b) for a, b, r in shot_intervals(tp.get("/director/shot", []), duration) if r.get("kind") == "action"]
+    starts = [a for a, _ in spans]
+    dist = []
+    for p in tp.get("/planner", []):
+        t = float(p["t"])
+        k = bisect.bisect_right(starts, t) - 1
+        i = bisect.bisect_right(ft, t) - 1
+        if k < 0 or t >= spans[k][1] or i < 0 or p.get("camera_position") is None:
+            continue
+        joints = frames[i].get("joints") or {}
+        tips = [joints.get(f"hand_tip_{s}") for s in ("left", "right")]
+        if any(tip is None for tip in tips):
+            continue
+        mid = 0.5 * (np.asarray(tips[0], float) + np.asarray(tips[1], float))
+        dist.append(float(np.linalg.norm(np.asarray(p["camera_position"], float) - mid)))
+    return float(np.median(dist)) if dist else None
+
+
 def add_camera_jerk(m: dict, log: Path) -> None:
     """Put ``camera_jerk`` (RMS m/s^3 of the 1 kHz command stream, whole take and per kind) into ``m``."""
     from ..outputs.log import read_topics
@@ -178,6 +219,7 @@ def add_camera_jerk(m: dict, log: Path) -> None:
     topics = read_topics(log, ["/robot/command", "/director/shot"])
     m["camera_jerk"] = camera_jerk(topics.get("/robot/command", []), topics.get("/director/shot", []),
                                    m["duration_s"])
+    m["action_camera_distance_p50"] = action_distance(log, m["duration_s"])
 
 
 def add_modifier_scores(m: dict, log: Path, scenario: str) -> None:
