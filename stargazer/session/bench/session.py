@@ -59,15 +59,19 @@ def kind_rows(m: dict) -> list[tuple[str, float | None, float | None, float | No
     return rows
 
 
+def _title(title: str, head: str) -> None:
+    """A table's title line, its column head and a rule under it."""
+    print(f"\n{title}\n{head}\n" + "-" * len(head))
+
+
 def print_kinds(names: list[str], planners: list[str], results: dict) -> bool:
     """The #14 table: per scenario and shot kind, ours beside the baseline; True when ours meets
     every target."""
     t = KIND_TARGETS
-    print(f"\nPer shot kind, framing error against the truth after the shot settled (targets p50 <= "
-          f"{t['settled_p50']:.0%}, p95 <= {t['settled_p95']:.0%} of width; settle p95 <= {t['settle_s_p95']:g} s; "
-          f"agreement >= {t['agreement']:g}); camera RMS jerk of the 1 kHz stream (m/s^3); ours | baseline")
-    head = f"{'scenario':12s}{'kind':12s}{'p50':>16s}{'p95':>16s}{'settle p95 s':>16s}{'jerk':>14s}{'agree':>14s}"
-    print(head + "\n" + "-" * len(head))
+    _title(f"Per shot kind, framing error against the truth after the shot settled (targets p50 <= "
+           f"{t['settled_p50']:.0%}, p95 <= {t['settled_p95']:.0%} of width; settle p95 <= {t['settle_s_p95']:g} s; "
+           f"agreement >= {t['agreement']:g}); camera RMS jerk of the 1 kHz stream (m/s^3); ours | baseline",
+           f"{'scenario':12s}{'kind':12s}{'p50':>16s}{'p95':>16s}{'settle p95 s':>16s}{'jerk':>14s}{'agree':>14s}")
     ok = True
     for name in names:
         ms = [results.get(f"{name}/{p}") for p in planners]
@@ -114,11 +118,10 @@ def action_ratios(ours: dict | None, base: dict | None) -> dict:
 def print_action(names: list[str], results: dict) -> bool:
     """The #14 action table, ours | baseline | ratio per scenario; True when every ratio meets its target."""
     t = ACTION_TARGETS
-    print(f"\nAction shot against the baseline in the same take (targets: framing p50 against the truth <= "
-          f"{t['framing_ratio']:g}x, camera RMS jerk <= {t['jerk_ratio']:g}x); ours | baseline (ratio); "
-          f"distance: camera to hands p50 (m; a camera farther back shows the same offset as a smaller error)")
-    head = f"{'scenario':12s}{'truth p50':>26s}{'sensed p50':>26s}{'jerk m/s^3':>22s}{'distance m':>22s}"
-    print(head + "\n" + "-" * len(head))
+    _title(f"Action shot against the baseline in the same take (targets: framing p50 against the truth <= "
+           f"{t['framing_ratio']:g}x, camera RMS jerk <= {t['jerk_ratio']:g}x); ours | baseline (ratio); "
+           f"distance: camera to hands p50 (m; a camera farther back shows the same offset as a smaller error)",
+           f"{'scenario':12s}{'truth p50':>26s}{'sensed p50':>26s}{'jerk m/s^3':>22s}{'distance m':>22s}")
     ok = True
     for name in names:
         r = action_ratios(results.get(f"{name}/mpc"), results.get(f"{name}/baseline"))
