@@ -9,7 +9,7 @@ smoothed 1 kHz camera pose against the true subject at 30 fps, jerk on the same 
   baseline, with at most half its jerk;
 * hands that move in short random reaches, sensed like the simulated sensor (8 mm jitter per
   fingertip and axis, 50 ms late, 30 Hz): what the bundled takes look like.  There no
-  prediction helps (see the #14 notes in the planner's docs), and ours is about 1.1-1.3x the
+  prediction helps (SHOTS.md, `predict`; issue #14), and ours is about 0.7-1.4x the
   baseline's median; the guard fails if that grows past 1.5x, or the jerk past 0.5x.
 """
 

@@ -15,7 +15,9 @@ Every take is a fresh ``stargazer run`` process (so peak memory is the take's ow
   >= 0.95 and no false modifier activation).
 * **per shot kind** (#14): each scenario's kinds, framing error against the truth once the shot
   has settled (p50 <= 2 %, p95 <= 10 % of width), settle time p95 <= 0.8 s, agreement >= 0.95,
-  ours beside the baseline.
+  ours beside the baseline, with the camera's RMS jerk per kind (1 kHz command stream);
+* **action against the baseline** (#14): framing p50 against the truth and the sensed hands, and
+  jerk, as ``ours | baseline (ratio)`` (targets <= 0.5x), beside the camera's distance from the hands.
 
 ::
 
