@@ -55,9 +55,15 @@ class Prop:
 
     def hit(self, origin: np.ndarray, direction: np.ndarray, margin: float = 0.0) -> float | None:
         """Ray parameter ``s > 0`` where ``origin + s * direction`` (unit) first meets the prop
-        grown by ``margin`` on every side; None when it misses, or when the ray starts inside it
-        (a fingertip on or in a prop points past it, not at it)."""
+        grown by ``margin`` on every side; None when it misses.
+
+        A ray that starts within the margin (a fingertip touching the prop) hits when it goes on
+        into the prop itself (the finger points into it); one that starts inside the prop, or only
+        grazes it within the margin (a finger resting on a base and pointing along it), points past
+        it and misses."""
         s = self._entry(origin, direction, margin)
+        if s is not None and s <= 1e-9 and margin > 0:
+            s = self._entry(origin, direction, 0.0)
         return None if s is None or s <= 1e-9 else s
 
     def _entry(self, origin, direction, margin: float) -> float | None:
