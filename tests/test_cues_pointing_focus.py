@@ -143,13 +143,19 @@ def test_a_fingertip_inside_a_prop_points_past_it():
 def test_a_fingertip_touching_a_prop_points_at_it_and_one_resting_on_a_base_points_past():
     # hmd's box: 20 cm tall; the instructor's finger ends 2 mm short of its face, aimed at its centre
     box = Prop.on_table("box", "box", (0.20, 0.16, 0.20), (1.18, 0.40), (0.8, 0.6, 0.4, 1))
-    tip = np.array([1.282, 0.363, 0.153])
-    point, name = ray_focus(tip, _aim(tip, box.center), Scene.of([box]))
-    assert name == "box"
-    np.testing.assert_allclose(point, box.center)
+    for tip in ([1.282, 0.363, 0.153], [1.276, 0.364, 0.153]):  # 2 mm out, and 4 mm in (sensor noise)
+        tip = np.array(tip)
+        point, name = ray_focus(tip, _aim(tip, box.center), Scene.of([box]))
+        assert name == "box"
+        np.testing.assert_allclose(point, box.center)
     # a finger 1 cm above a flat base's top (within the 3 cm margin), pointing level along it at a cup
     base = Prop.on_table("base", "box", (0.30, 0.30, 0.02), (1.30, 0.0), (0.2, 0.6, 0.2, 1))
     cup = Prop.on_table("cup", "cylinder", (0.05, 0.06), (0.95, 0.0), (0.2, 0.3, 0.8, 1))
     tip = np.array([1.25, 0.0, 0.03])
     point, name = ray_focus(tip, tip + np.array([0.15, 0.0, 0.0]), Scene.of([base, cup]))
     assert name == "cup"
+    cup_low = Prop.on_table("cup", "cylinder", (0.05, 0.06), (0.70, 0.0), (0.2, 0.3, 0.8, 1))
+    down = np.array([-np.cos(0.06), 0.0, -np.sin(0.06)])  # 3.4 deg down: it enters the base's top, shallowly
+    tip = np.array([1.42, 0.0, 0.03])  # near the base's far edge: the ray enters its top 17 cm on
+    point, name = ray_focus(tip, tip - 0.15 * down, Scene.of([base, cup_low]))
+    assert name != "base"

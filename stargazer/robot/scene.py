@@ -57,14 +57,40 @@ class Prop:
         """Ray parameter ``s > 0`` where ``origin + s * direction`` (unit) first meets the prop
         grown by ``margin`` on every side; None when it misses.
 
-        A ray that starts within the margin (a fingertip touching the prop) hits when it goes on
-        into the prop itself (the finger points into it); one that starts inside the prop, or only
-        grazes it within the margin (a finger resting on a base and pointing along it), points past
-        it and misses."""
+        A ray that starts within ``margin`` of the prop's surface (a fingertip touching it, a few
+        mm in or out with sensor noise) hits when it goes into the prop across the face it touches,
+        at least :data:`TOUCH_INCIDENCE` steep; one that starts deeper inside, or runs along the
+        face (a finger resting on a base and pointing past it), misses."""
         s = self._entry(origin, direction, margin)
-        if s is not None and s <= 1e-9 and margin > 0:
-            s = self._entry(origin, direction, 0.0)
-        return None if s is None or s <= 1e-9 else s
+        if s is None:
+            return None
+        if s > 1e-9:
+            return s
+        if margin <= 0:
+            return None
+        d = np.asarray(direction, float)
+        back = np.asarray(origin, float) - margin * d  # where the finger came from
+        s0 = self._entry(back, d, 0.0)
+        if s0 is None or s0 <= 1e-9:
+            return None  # deeper in the prop than the margin: it points past it
+        if abs(float(d @ self._normal(back + s0 * d))) < TOUCH_INCIDENCE:
+            return None  # along the face, not into it
+        return max(s0 - margin, 1e-6)
+
+    def _normal(self, point) -> np.ndarray:
+        """The outward unit normal of the prop's surface at ``point`` (on it)."""
+        o = np.asarray(point, float) - self.center
+        if self.shape == "sphere":
+            return o / max(float(np.linalg.norm(o)), 1e-12)
+        if self.shape == "box":
+            k = int(np.argmax(np.abs(o) / np.asarray(self.size, float)))
+            n = np.zeros(3)
+            n[k] = np.sign(o[k]) or 1.0
+            return n
+        r, hh = self.size[0], self.size[1]  # cylinder: the top or bottom, else the side
+        if abs(o[2]) / hh >= float(np.hypot(o[0], o[1])) / r:
+            return np.array([0.0, 0.0, np.sign(o[2]) or 1.0])
+        return np.array([o[0], o[1], 0.0]) / max(float(np.hypot(o[0], o[1])), 1e-12)
 
     def _entry(self, origin, direction, margin: float) -> float | None:
         o = np.asarray(origin, float) - self.center
@@ -84,6 +110,11 @@ class Prop:
     @property
     def top(self) -> np.ndarray:
         return self.center + np.array([0.0, 0.0, self.half_height])
+
+
+#: the least |cos| between a touching finger's ray and the touched face's normal for the finger to
+#: point into the prop (sin 20 deg): shallower, it points along the face, past the prop
+TOUCH_INCIDENCE = 0.34
 
 
 def _on_table(x: float, y: float, half_height: float) -> np.ndarray:
