@@ -10,6 +10,22 @@ decoded with pocketsphinx's bundled US-English acoustic model::
     for u in microphone():                          # `arecord` on the default ALSA device (`stargazer listen`)
         ...
 
+Decoding (:class:`Decoding`).  Two things were added for #11, both on by default:
+
+* **A noise floor.**  Digital silence (exact zeros, as in synthesised or gated audio) gives
+  pocketsphinx's features log-energies of minus infinity, and the words next to it are lost.
+  Each segment gets Gaussian noise of ``noise_floor`` LSB (4 LSB, about -78 dBFS: below any
+  microphone's own noise, so real recordings are unchanged), seeded by the segment's samples
+  so the same audio always gives the same text.  On espeak-ng's male voices this alone
+  doubles word accuracy.
+* **Command phrases beside the LM** (``commands=True``): each segment is decoded a second
+  time by a keyphrase search for the phrases in :mod:`stargazer.cues.grammar`, and a phrase
+  spotted there replaces the LM words it overlaps (:func:`stargazer.cues.grammar.merge`).
+  The intent classifier still judges the merged text.
+
+``PREVIOUS`` is the decoding before #11 (LM only, no floor): ``stargazer bench cues`` prints it
+beside ours.
+
 Language model.  ``lm="instructor"`` (default) is a small trigram model of instructor speech
 built from the speech-intent training sentences (``models/instructor_lm.txt``, ARPA, with its
 pronunciation dictionary ``models/instructor_dict.txt``; ``build_lm`` rebuilds them); it
@@ -27,12 +43,16 @@ from __future__ import annotations
 
 import io
 import math
+import os
 import re
 import shutil
 import subprocess
 import threading
 import wave
+import tempfile
+import zlib
 from collections import Counter, defaultdict
+from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO, Iterable, Iterator, Mapping, Sequence
 
@@ -47,6 +67,22 @@ SAMPLE_RATE = 16000
 
 _DECODERS: dict = {}
 _LOCK = threading.Lock()
+_KWS = "commands"
+
+
+@dataclass(frozen=True)
+class Decoding:
+    """How each speech segment is decoded (see the module docstring)."""
+
+    #: Gaussian noise (LSB of int16) added to each segment; 0 = none
+    noise_floor: float = 4.0
+    #: decode a second time with the command keyphrases and merge them into the LM's words
+    commands: bool = True
+
+
+#: the decoding before #11: the LM alone, on the raw samples
+PREVIOUS = Decoding(noise_floor=0.0, commands=False)
+DEFAULT = Decoding()
 
 
 # ------------------------------------------------------------------------- audio
@@ -89,34 +125,81 @@ def resample(x: np.ndarray, rate: int) -> np.ndarray:
 
 # ---------------------------------------------------------------------- decoding
 def _decoder(lm: str | Path):
-    """One pocketsphinx Decoder per language model, per process (loading takes ~1 s)."""
+    """One pocketsphinx Decoder per language model, per process (loading takes ~1 s), with the
+    command keyphrase search added beside the LM (activated only while spotting)."""
     from pocketsphinx import Decoder
+
+    from . import grammar
 
     key = str(lm)
     with _LOCK:
         if key not in _DECODERS:
             if key == "general":
-                _DECODERS[key] = Decoder(samprate=SAMPLE_RATE, loglevel="FATAL")
+                d = Decoder(samprate=SAMPLE_RATE, loglevel="FATAL")
             elif key == "instructor":
-                _DECODERS[key] = Decoder(samprate=SAMPLE_RATE, loglevel="FATAL", lm=str(INSTRUCTOR_LM),
-                                         dict=str(INSTRUCTOR_DICT))
+                d = Decoder(samprate=SAMPLE_RATE, loglevel="FATAL", lm=str(INSTRUCTOR_LM), dict=str(INSTRUCTOR_DICT))
             else:
-                _DECODERS[key] = Decoder(samprate=SAMPLE_RATE, loglevel="FATAL", lm=key)
+                d = Decoder(samprate=SAMPLE_RATE, loglevel="FATAL", lm=key)
+            # every word of a phrase must be in the dictionary (the general one has them all)
+            usable = [c for c in grammar.COMMANDS if all(d.lookup_word(w) for w in c.phrase.split())]
+            if usable:
+                fd, path = tempfile.mkstemp(suffix=".kws", text=True)
+                try:
+                    with os.fdopen(fd, "w") as fh:
+                        fh.write(grammar.keyphrase_list(usable))
+                    d.add_kws(_KWS, path)
+                finally:
+                    os.unlink(path)
+            _DECODERS[key] = (d, bool(usable))
         return _DECODERS[key]
 
 
-def _decode(pcm: bytes, lm: str | Path) -> str:
-    d = _decoder(lm)
+def _with_floor(pcm: np.ndarray, sd: float) -> np.ndarray:
+    if sd <= 0:
+        return pcm
+    rng = np.random.default_rng(zlib.crc32(pcm.tobytes()))
+    return np.clip(np.round(pcm + rng.normal(0.0, sd, len(pcm))), -32768, 32767).astype(np.int16)
+
+
+def _run(d, raw: bytes, search: str | None):
+    d.activate_search(search)
+    d.start_utt()
+    d.process_raw(raw, full_utt=True)
+    d.end_utt()
+
+
+def _segments(d):
+    from .grammar import Word
+
+    out = []
+    for s in d.seg() or ():
+        w = s.word.strip()
+        if w and not w.startswith(("<", "[")):
+            out.append(Word(re.sub(r"\(\d+\)$", "", w), int(s.start_frame), int(s.end_frame)))
+    return out
+
+
+def _decode(pcm: bytes | np.ndarray, lm: str | Path, decoding: Decoding = DEFAULT) -> str:
+    from . import grammar
+
+    x = np.frombuffer(pcm, np.int16) if isinstance(pcm, (bytes, bytearray, memoryview)) else np.asarray(pcm, np.int16)
+    raw = _with_floor(x, decoding.noise_floor).tobytes()
+    d, has_kws = _decoder(lm)
     with _LOCK:
-        d.start_utt()
-        d.process_raw(pcm, full_utt=True)
-        d.end_utt()
+        _run(d, raw, None)
         hyp = d.hyp()
-    return " ".join(hyp.hypstr.split()) if hyp is not None else ""
+        text = " ".join(hyp.hypstr.split()) if hyp is not None else ""
+        if not (decoding.commands and has_kws):
+            return text
+        words = _segments(d)
+        _run(d, raw, _KWS)
+        spots = _segments(d)
+        d.activate_search(None)
+    return grammar.merge(words, spots) if spots else text
 
 
 def transcribe_stream(stream: BinaryIO, *, lm: str | Path = "instructor", t0: float = 0.0,
-                      vad_mode: int = 0) -> Iterator[Utterance]:
+                      vad_mode: int = 0, decoding: Decoding = DEFAULT) -> Iterator[Utterance]:
     """Raw 16 kHz mono 16-bit PCM from a file-like -> Utterances, yielded as each one ends.
 
     Empty recognitions (noise) are skipped.  ``vad_mode`` 0-3 is the segmenter's
@@ -126,15 +209,16 @@ def transcribe_stream(stream: BinaryIO, *, lm: str | Path = "instructor", t0: fl
 
     seg = Segmenter(sample_rate=SAMPLE_RATE, vad_mode=vad_mode)
     for s in seg.segment(stream):
-        text = _decode(s.pcm, lm)
+        text = _decode(s.pcm, lm, decoding)
         if text:
             yield Utterance(text, t0 + float(s.start_time), t0 + float(s.end_time))
 
 
-def transcribe_pcm(samples: np.ndarray, *, lm: str | Path = "instructor", t0: float = 0.0) -> list[Utterance]:
+def transcribe_pcm(samples: np.ndarray, *, lm: str | Path = "instructor", t0: float = 0.0,
+                   decoding: Decoding = DEFAULT) -> list[Utterance]:
     """int16 samples at 16 kHz -> Utterances."""
     pcm = with_closing_silence(samples)
-    return list(transcribe_stream(io.BytesIO(pcm.tobytes()), lm=lm, t0=t0))
+    return list(transcribe_stream(io.BytesIO(pcm.tobytes()), lm=lm, t0=t0, decoding=decoding))
 
 
 def with_closing_silence(samples: np.ndarray) -> np.ndarray:
@@ -142,9 +226,10 @@ def with_closing_silence(samples: np.ndarray) -> np.ndarray:
     return np.concatenate([np.asarray(samples, np.int16), np.zeros(SAMPLE_RATE // 2, np.int16)])
 
 
-def transcribe_wav(path: str | Path, *, lm: str | Path = "instructor", t0: float = 0.0) -> list[Utterance]:
+def transcribe_wav(path: str | Path, *, lm: str | Path = "instructor", t0: float = 0.0,
+                   decoding: Decoding = DEFAULT) -> list[Utterance]:
     """A WAV file (any rate/channels) -> Utterances with start/end seconds (+ ``t0``)."""
-    return transcribe_pcm(read_wav(path), lm=lm, t0=t0)
+    return transcribe_pcm(read_wav(path), lm=lm, t0=t0, decoding=decoding)
 
 
 def microphone(*, device: str | None = None, lm: str | Path = "instructor", t0: float = 0.0) -> Iterator[Utterance]:

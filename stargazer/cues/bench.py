@@ -5,7 +5,10 @@ instructor (the motion begins) to the cue firing, ours beside the prototype's fi
 same frames: pointing with its binary exponential filter (about 7 frames on), raise hand as
 "above the head for 35 frames".  False activations per minute come from a long scenario of
 ordinary work (no gestures).  Classifier and speech P/R come from the CUES-ML helper's
-``stargazer.cues.mlbench`` when present.
+``stargazer.cues.mlbench`` when present, and so does the ASR table: ``--asr-sentences`` of
+``--asr-file`` (default ``speech_unseen.tsv``) spoken by three espeak-ng voices at 140-200
+wpm, clean and in workshop noise at 20/15/10 dB, decoded by ours and by the LM-only decoding
+before #11, with word and intent accuracy per voice x speed x noise and end of speech -> cue.
 """
 
 from __future__ import annotations
@@ -20,6 +23,10 @@ import numpy as np
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seeds", type=int, default=3, help="simulated takes per gesture (default 3)")
     parser.add_argument("--work-minutes", type=float, default=5.0, help="length of the ordinary-work take")
+    parser.add_argument("--asr-sentences", type=int, default=36, metavar="N",
+                        help="ASR: sentences spoken by each of the 3 voices (default 36, ~3 min; 0 = the whole file)")
+    parser.add_argument("--asr-file", metavar="TSV", default=None,
+                        help="ASR: labelled sentences to speak (default models/speech_unseen.tsv)")
 
 
 _GESTURES = {
@@ -159,7 +166,12 @@ def run(args: argparse.Namespace) -> int:
         result["classifier"] = mlbench.classifier_figures()
         result["speech"] = mlbench.speech_figures()
         print("  ASR on espeak-ng speech (skipped without espeak-ng) ...", file=sys.stderr)
-        result["asr"] = mlbench.asr_figures()
+
+        def progress(i, n):
+            if i % 12 == 0 or i == n:
+                print(f"    ASR clip {i}/{n}", file=sys.stderr, flush=True)
+
+        result["asr"] = mlbench.asr_figures(args.asr_file, args.asr_sentences, progress=progress)
     except ImportError:
         mlbench = None
         result["classifier"] = result["speech"] = "stargazer.cues.mlbench not available"
@@ -181,6 +193,9 @@ def run(args: argparse.Namespace) -> int:
     else:
         for key in ("classifier", "speech", "asr"):
             print("\n" + "\n".join(mlbench.table(result[key])))
+        grid = mlbench.asr_grid(result["asr"])
+        if grid:
+            print("\n" + "\n".join(grid))
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(result, fh, indent=2, default=float)

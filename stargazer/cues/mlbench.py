@@ -5,7 +5,8 @@
     from stargazer.cues import mlbench
     mlbench.classifier_figures()   # pointing P/R (CV, stored at training) + per-frame latency
     mlbench.speech_figures()       # intent P/R on held-out sentences + latency per transcript
-    mlbench.asr_figures()          # espeak-ng -> pocketsphinx word accuracy and intent accuracy
+    mlbench.asr_figures()          # espeak-ng voices x speeds x noise -> pocketsphinx -> intent,
+                                   # ours beside the decoding before #11 (mlbench.asr_grid: the table)
     for row in mlbench.table(figs): print(row)
 
 Every function returns ``{"title": str, "rows": [{"metric", "baseline", "ours", "note"}], ...}``
@@ -19,43 +20,18 @@ import io
 import os
 import re
 import shutil
-import subprocess
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+
+from .spoken import synthesise  # noqa: F401  (re-exported: tests and older callers import it here)
 
 PAPER = {
     "pointing": {"precision": 0.912, "recall": 0.866},
     "speech": {"tight": {"precision": 0.900, "recall": 0.878}, "high": {"precision": 0.941, "recall": 0.889},
                "latency_ms": 2400.0},
 }
-
-#: sentences synthesised for the ASR figure: 20 unseen sentences (from the holdout/final files)
-ASR_SENTENCES: tuple[tuple[str, str], ...] = (
-    ("tight", "take a closer look at the spoke nipple"),
-    ("tight", "can you zoom in on the nozzle of the printer"),
-    ("tight", "look more closely at the brush tip"),
-    ("tight", "watch very carefully where my thumb goes"),
-    ("tight", "we need to get in close to see the layer lines"),
-    ("tight", "zoom in this part is tricky"),
-    ("tight", "take a good close look at the joint"),
-    ("high", "show the garden bed from above"),
-    ("high", "look at the whole table from above"),
-    ("high", "see the puzzle from the top"),
-    ("high", "let's look down at the print from above"),
-    ("high", "an overhead shot shows every part at once"),
-    ("high", "a top view of the plate please"),
-    ("high", "go high and look down at the board"),
-    ("none", "close the valve and pump the tire"),
-    ("none", "put the seedlings on the top shelf"),
-    ("none", "now we add some soil"),
-    ("none", "close the drawer when you are done"),
-    ("none", "set the blender to high speed"),
-    ("none", "fold the dough and let it rest"),
-)
-
 
 def _row(metric, baseline, ours, note=""):
     return {"metric": metric, "baseline": baseline, "ours": ours, "note": note}
@@ -186,55 +162,118 @@ def word_errors(ref: str, hyp: str) -> tuple[int, int]:
     return d[len(h)], len(r)
 
 
-def synthesise(text: str, path: str | Path, voice: str = "en-us", speed: int = 140) -> Path:
-    """espeak-ng -> WAV (22.05 kHz mono); raises FileNotFoundError without espeak-ng."""
-    exe = shutil.which("espeak-ng")
-    if exe is None:
-        raise FileNotFoundError("espeak-ng not found (Debian package espeak-ng)")
-    subprocess.run([exe, "-v", voice, "-s", str(speed), "-w", str(path), text], check=True,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=60)
-    return Path(path)
+def _spoken_rows(path, sentences: int):
+    """Every k-th row of a labelled file, so that about ``sentences`` remain (0 = all)."""
+    from .speech import read_speech_tsv
+
+    rows = read_speech_tsv(path)
+    if sentences and sentences < len(rows):
+        step = len(rows) / sentences
+        rows = [rows[int(i * step)] for i in range(sentences)]
+    return rows
 
 
-def asr_figures(sentences=ASR_SENTENCES, lms=("instructor", "general")) -> dict:
-    """espeak-ng speech -> pocketsphinx -> intent: word accuracy and intent accuracy per LM."""
-    from .asr import transcribe_wav
-    from .speech import IntentClassifier
+def asr_figures(path: str | Path | None = None, sentences: int = 36, lm: str = "instructor",
+                progress=None) -> dict:
+    """espeak-ng speech (3 voices, 140-200 wpm, clean and workshop noise at 20/15/10 dB) ->
+    pocketsphinx -> intent, ours (:data:`~stargazer.cues.asr.DEFAULT`) beside the decoding
+    before #11 (:data:`~stargazer.cues.asr.PREVIOUS`): word accuracy, intent accuracy and
+    P/R per intent, per voice x speed x noise cell, and end of speech -> cue latency.
 
+    ``path`` defaults to ``speech_unseen.tsv`` (never used for an ASR choice: the keyphrase
+    thresholds were chosen on ``speech_holdout.tsv``).  ``progress(i, n)`` is called per clip.
+    """
+    from .asr import DEFAULT, PREVIOUS, transcribe_pcm
+    from .spoken import spoken_set
+    from .speech import INTENTS, IntentClassifier, per_class_scores
+
+    path = Path(path) if path is not None else Path(__file__).resolve().parent / "models" / "speech_unseen.tsv"
     if shutil.which("espeak-ng") is None:
         return {"title": "ASR on synthetic speech", "available": False,
                 "reason": "espeak-ng not installed (Debian package espeak-ng)", "rows": []}
     clf = IntentClassifier.load_default()
-    text_ok = sum(clf.classify(s) == lab for lab, s in sentences)
-    out: dict = {"title": "ASR on espeak-ng speech (pocketsphinx)", "available": True, "sentences": len(sentences),
-                 "intent_accuracy_on_text": text_ok / len(sentences), "lms": {}}
-    rows = [_row("intent accuracy, true text", None, text_ok / len(sentences), "upper bound for the pipeline")]
-    with tempfile.TemporaryDirectory() as tmp:
-        wavs = [synthesise(s, Path(tmp) / f"s{i}.wav") for i, (_, s) in enumerate(sentences)]
-        for lm in lms:
-            errs = n = ok = 0
-            t0 = time.perf_counter()
-            samples = []
-            for (lab, s), wav in zip(sentences, wavs):
-                hyp = " ".join(u.text for u in transcribe_wav(wav, lm=lm))
-                e, k = word_errors(s, hyp)
-                errs, n = errs + e, n + k
-                pred = clf.classify(hyp)
-                ok += pred == lab
-                samples.append({"said": s, "heard": hyp, "label": lab, "intent": pred})
-            secs = (time.perf_counter() - t0) / len(sentences)
-            out["lms"][lm] = {"word_accuracy": 1 - errs / n, "wer": errs / n, "intent_accuracy": ok / len(sentences),
-                              "seconds_per_sentence": secs, "samples": samples}
-            rows.append(_row(f"word accuracy ({lm} LM)", None, 1 - errs / n, f"WER {errs / n:.2f}"))
-            rows.append(_row(f"intent accuracy, speech ({lm} LM)", None, ok / len(sentences),
-                             f"{secs:.2f} s decode per sentence"))
-        lat = [streamed_latency(w) for w in wavs]
-        lat = [x for x in lat if x is not None]
-        out["listen_latency_s"] = {"p50": float(np.median(lat)), "max": float(np.max(lat)), "n": len(lat)}
-        rows.append(_row("end of speech -> utterance, streamed (s)", None, float(np.median(lat)),
-                         f"median of {len(lat)}, max {np.max(lat):.2f} s (`stargazer listen`)"))
-    out["rows"] = rows
+    rows = _spoken_rows(path, sentences)
+    decodings = {"baseline": PREVIOUS, "ours": DEFAULT}
+    clips: list[dict] = []
+    lat: dict = {k: [] for k in decodings}
+    for n, clip in enumerate(spoken_set(rows, progress=progress)):
+        rec = {"label": clip.label, "said": clip.sentence, "voice": clip.voice, "speed": clip.speed, "noise": clip.noise}
+        for k, dec in decodings.items():
+            heard = " ".join(u.text for u in transcribe_pcm(clip.pcm, lm=lm, decoding=dec))
+            rec[k] = {"heard": heard, "intent": clf.classify(heard), "errors": word_errors(clip.sentence, heard)[0]}
+            if n % 4 == 0 and clip.snr_db is None:   # latency on a quarter of the clean clips
+                x = cue_latency(clip.pcm, clf, lm=lm, decoding=dec)
+                if x is not None:
+                    lat[k].append(x)
+        rec["words"] = word_errors(clip.sentence, "")[1]
+        clips.append(rec)
+
+    def score(sel) -> dict:
+        out = {}
+        for k in decodings:
+            words = sum(c["words"] for c in sel)
+            truth, pred = [c["label"] for c in sel], [c[k]["intent"] for c in sel]
+            out[k] = {"word_accuracy": 1 - sum(c[k]["errors"] for c in sel) / max(words, 1),
+                      "intent_accuracy": sum(t == p for t, p in zip(truth, pred)) / max(len(sel), 1),
+                      "per_intent": per_class_scores(truth, pred)}
+        out["n"] = len(sel)
+        return out
+
+    cells = {}
+    for c in clips:
+        cells.setdefault((c["voice"], c["speed"], c["noise"]), []).append(c)
+    out: dict = {"title": f"ASR on espeak-ng speech (pocketsphinx, {lm} LM): {path.name}, {len(rows)} sentences x 3 voices"
+                          " (baseline = LM only, before #11)",
+                 "available": True, "file": path.name, "sentences": len(rows), "clips": len(clips),
+                 "all": score(clips), "samples": clips,
+                 "cells": {" ".join(map(str, k)): score(v) for k, v in sorted(cells.items())}}
+    for dim in ("voice", "speed", "noise"):
+        out[f"by_{dim}"] = {str(v): score([c for c in clips if c[dim] == v])
+                            for v in sorted({c[dim] for c in clips}, key=str)}
+    rows_out = [_row("intent accuracy, true text", None, sum(clf.classify(r.sentence) == r.label for r in rows) / len(rows),
+                     "the classifier alone: upper bound for the pipeline")]
+    a = out["all"]
+    rows_out.append(_row("word accuracy", a["baseline"]["word_accuracy"], a["ours"]["word_accuracy"], f"{len(clips)} clips"))
+    rows_out.append(_row("intent accuracy, speech", a["baseline"]["intent_accuracy"], a["ours"]["intent_accuracy"], "target >= 0.9"))
+    for c in INTENTS:
+        for m in ("precision", "recall"):
+            rows_out.append(_row(f"{c} {m}, speech", a["baseline"]["per_intent"][c][m], a["ours"]["per_intent"][c][m],
+                                 f"{a['ours']['per_intent'][c]['predicted']} predicted, {a['ours']['per_intent'][c]['support']} said"
+                                 if m == "precision" else ""))
+    false_cmd = {k: sum(1 for c in clips if c[k]["intent"] not in ("none", c["label"])) for k in decodings}
+    rows_out.append(_row("wrong cues (a command not said)", float(false_cmd["baseline"]), float(false_cmd["ours"]),
+                         "e.g. a zoom when none or high was said"))
+    out["wrong_cues"] = false_cmd
+    for k, v in lat.items():
+        out.setdefault("cue_latency_s", {})[k] = {"p50": float(np.median(v)) if v else None,
+                                                  "max": float(np.max(v)) if v else None, "n": len(v)}
+    lb, lo = out["cue_latency_s"]["baseline"], out["cue_latency_s"]["ours"]
+    rows_out.append(_row("end of speech -> cue (s), median", lb["p50"], lo["p50"],
+                         f"streamed, {lo['n']} clean clips; max {lo['max'] or 0:.2f} s (baseline {lb['max'] or 0:.2f} s)"))
+    out["rows"] = rows_out
     return out
+
+
+def asr_grid(figs: dict) -> list[str]:
+    """Printable lines: word and intent accuracy per voice x speed x noise, baseline | ours."""
+    if not figs.get("available"):
+        return []
+    lines = ["word / intent accuracy per voice x speed x noise (baseline -> ours; n clips)",
+             f"  {'voice':7s} {'wpm':>4s} {'noise':>6s} {'n':>3s}   {'word acc':>13s}   {'intent acc':>13s}"]
+
+    def line(name, sc):
+        b, o = sc["baseline"], sc["ours"]
+        return (f"  {name:19s} {sc['n']:>3d}   {b['word_accuracy']:.2f} -> {o['word_accuracy']:.2f}"
+                f"   {b['intent_accuracy']:.2f} -> {o['intent_accuracy']:.2f}")
+
+    for key, sc in figs["cells"].items():
+        voice, speed, noise = key.split(" ", 2)
+        lines.append(line(f"{voice:7s} {speed:>4s} {noise:>6s}", sc))
+    for dim in ("voice", "speed", "noise"):
+        for v, sc in figs[f"by_{dim}"].items():
+            lines.append(line(f"{dim} {v}", sc))
+    lines.append(line("all", figs["all"]))
+    return lines
 
 
 class _Counting:
@@ -250,22 +289,38 @@ class _Counting:
         return out
 
 
-def streamed_latency(wav, lm: str = "instructor") -> float | None:
-    """Seconds from the end of speech in ``wav`` to its utterance leaving the recogniser, when the
-    audio arrives in real time (as from a microphone): the audio the segmenter needs after the
-    speech to close the segment, plus the decoding time. None if nothing was heard."""
-    from .asr import SAMPLE_RATE, read_wav, transcribe_stream
+def streamed_latency(wav, lm: str = "instructor", decoding=None) -> float | None:
+    """Seconds from the end of speech in ``wav`` (a path or int16 samples at 16 kHz) to its
+    utterance leaving the recogniser, when the audio arrives in real time (as from a
+    microphone): the audio the segmenter needs after the speech to close the segment, plus the
+    decoding time. None if nothing was heard."""
+    return _streamed(wav, lm, decoding)[0]
 
-    pcm = read_wav(wav)
+
+def cue_latency(wav, classifier, lm: str = "instructor", decoding=None) -> float | None:
+    """:func:`streamed_latency` plus the intent classification of the last utterance: end of
+    speech -> cue."""
+    lat, text = _streamed(wav, lm, decoding)
+    if lat is None:
+        return None
+    t0 = time.perf_counter()
+    classifier.classify(text)
+    return lat + time.perf_counter() - t0
+
+
+def _streamed(wav, lm, decoding) -> tuple[float | None, str]:
+    from .asr import DEFAULT, SAMPLE_RATE, read_wav, transcribe_stream
+
+    pcm = read_wav(wav) if isinstance(wav, (str, Path)) else np.asarray(wav, np.int16)
     loud = np.nonzero(np.abs(pcm.astype(np.int32)) > 300)[0]
     if not len(loud):
-        return None
+        return None, ""
     end_of_speech = (loud[-1] + 1) / SAMPLE_RATE
     stream = _Counting(np.concatenate([pcm, np.zeros(2 * SAMPLE_RATE, np.int16)]).tobytes())
-    last = None
-    for _ in transcribe_stream(stream, lm=lm):  # the last utterance is the one that ends with the speech
-        last = stream.pos / (2 * SAMPLE_RATE) + (time.perf_counter() - stream.t_read)
-    return None if last is None else last - end_of_speech
+    last, text = None, ""
+    for u in transcribe_stream(stream, lm=lm, decoding=decoding or DEFAULT):  # the last one ends with the speech
+        last, text = stream.pos / (2 * SAMPLE_RATE) + (time.perf_counter() - stream.t_read), u.text
+    return (None, "") if last is None else (last - end_of_speech, text)
 
 
 def table(figs: dict) -> list[str]:
@@ -284,5 +339,7 @@ def table(figs: dict) -> list[str]:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    for f in (classifier_figures(), speech_figures(), asr_figures()):
+    for f in (classifier_figures(), speech_figures()):
         print("\n".join(table(f)))
+    f = asr_figures()
+    print("\n".join(table(f) + asr_grid(f)))
