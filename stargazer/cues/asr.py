@@ -10,7 +10,7 @@ decoded with pocketsphinx's bundled US-English acoustic model::
     for u in microphone():                          # `arecord` on the default ALSA device (`stargazer listen`)
         ...
 
-Decoding (:class:`Decoding`).  Two things were added for #11, both on by default:
+Decoding (:class:`Decoding`).  Two things were added for #11; the first is on by default:
 
 * **A noise floor.**  Digital silence (exact zeros, as in synthesised or gated audio) gives
   pocketsphinx's features log-energies of minus infinity, and the words next to it are lost.
@@ -18,10 +18,13 @@ Decoding (:class:`Decoding`).  Two things were added for #11, both on by default
   microphone's own noise, so real recordings are unchanged), seeded by the segment's samples
   so the same audio always gives the same text.  On espeak-ng's male voices this alone
   doubles word accuracy.
-* **Command phrases beside the LM** (``commands=True``): each segment is decoded a second
-  time by a keyphrase search for the phrases in :mod:`stargazer.cues.grammar`, and a phrase
-  spotted there replaces the LM words it overlaps (:func:`stargazer.cues.grammar.merge`).
-  The intent classifier still judges the merged text.
+* **Command phrases beside the LM** (``Decoding(commands=True)``, ``stargazer listen
+  --commands``): each segment is decoded a second time by a keyphrase search for the phrases
+  in :mod:`stargazer.cues.grammar`, and a phrase spotted there replaces the LM words it
+  overlaps (:func:`stargazer.cues.grammar.merge`); the intent classifier still judges the
+  merged text.  Off by default: with thresholds chosen on ``speech_holdout.tsv`` it raised
+  intent accuracy there by 0.01 but not at all on ``speech_dev.tsv`` (0.770 both, 252 clips),
+  and it turns garbled none sentences into commands ("close up" spotted as "close look").
 
 ``PREVIOUS`` is the decoding before #11 (LM only, no floor): ``stargazer bench cues`` prints it
 beside ours.
@@ -77,7 +80,8 @@ class Decoding:
     #: Gaussian noise (LSB of int16) added to each segment; 0 = none
     noise_floor: float = 4.0
     #: decode a second time with the command keyphrases and merge them into the LM's words
-    commands: bool = True
+    #: (off by default: on held-out speech it gained no intent accuracy and added wrong cues)
+    commands: bool = False
 
 
 #: the decoding before #11: the LM alone, on the raw samples

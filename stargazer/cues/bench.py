@@ -23,8 +23,8 @@ import numpy as np
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seeds", type=int, default=3, help="simulated takes per gesture (default 3)")
     parser.add_argument("--work-minutes", type=float, default=5.0, help="length of the ordinary-work take")
-    parser.add_argument("--asr-sentences", type=int, default=36, metavar="N",
-                        help="ASR: sentences spoken by each of the 3 voices (default 36, ~3 min; 0 = the whole file)")
+    parser.add_argument("--asr-sentences", type=int, default=24, metavar="N",
+                        help="ASR: sentences spoken by each of the 3 voices (default 24: 72 clips, ~2-5 min; 0 = the whole file)")
     parser.add_argument("--asr-file", metavar="TSV", default=None,
                         help="ASR: labelled sentences to speak (default models/speech_unseen.tsv)")
 

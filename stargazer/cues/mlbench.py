@@ -173,7 +173,7 @@ def _spoken_rows(path, sentences: int):
     return rows
 
 
-def asr_figures(path: str | Path | None = None, sentences: int = 36, lm: str = "instructor",
+def asr_figures(path: str | Path | None = None, sentences: int = 24, lm: str = "instructor",
                 progress=None) -> dict:
     """espeak-ng speech (3 voices, 140-200 wpm, clean and workshop noise at 20/15/10 dB) ->
     pocketsphinx -> intent, ours (:data:`~stargazer.cues.asr.DEFAULT`) beside the decoding
