@@ -69,8 +69,9 @@ def test_espeak_pocketsphinx_intent_pipeline(tmp_path):
 
     said = [("tight", "take a good close look at the joint"),
             ("high", "an overhead shot shows every part at once"),
-            ("none", "close the valve and pump the tire")]
-    # one recording: the three sentences with 1.5 s of silence between them, at 22.05 kHz
+            ("high", "see the puzzle from the top"),
+            ("none", "fold the dough and let it rest")]
+    # one recording: the sentences with 1.5 s of digital silence between them, at 22.05 kHz
     parts = []
     for i, (_, s) in enumerate(said):
         synthesise(s, tmp_path / f"{i}.wav")
@@ -78,27 +79,42 @@ def test_espeak_pocketsphinx_intent_pipeline(tmp_path):
             rate = w.getframerate()
             parts.append(np.frombuffer(w.readframes(w.getnframes()), "<i2"))
     gap = np.zeros(int(1.5 * rate), "<i2")
-    audio = np.concatenate([parts[0], gap, parts[1], gap, parts[2]])
+    audio = np.concatenate([p for part in parts for p in (part, gap)][:-1])
     _write_wav(tmp_path / "all.wav", audio, rate)
 
     utts = transcribe_wav(tmp_path / "all.wav", t0=10.0)
-    assert len(utts) == 3, utts
+    assert len(utts) == len(said), utts
     bounds = np.cumsum([0] + [len(p) + len(gap) for p in parts]) / rate
     for u, t_start in zip(utts, bounds):
         assert 10.0 + t_start - 0.3 <= u.start <= 10.0 + t_start + 0.6, (u, t_start)
         assert u.end > u.start
     assert all(a.end < b.start for a, b in zip(utts, utts[1:]))
     clf = IntentClassifier.load_default()
-    # pocketsphinx on espeak-ng voices garbles many words (see `stargazer bench cues` for the
-    # measured word/intent accuracy).  The head abstains on doubtful text (#11: a false zoom is
-    # worse than a missed one), so a garbled request may be lost, but it never becomes a wrong cue
-    intents = [clf.classify(u.text) for u in utts]
-    assert all(i in (lab, "none") for i, (lab, _) in zip(intents, said)), (utts, intents)
-    assert intents[2] == "none"
     assert [clf.classify(s) for _, s in said] == [lab for lab, _ in said]
+    intents = [clf.classify(u.text) for u in utts]
+    # a false zoom is worse than a missed one (#11): no wrong cue at all, and at least 2 of
+    # the 3 spoken requests heard (before #11's noise floor, 1 of 3 came through here)
+    assert all(i in (lab, "none") for i, (lab, _) in zip(intents, said)), (utts, intents)
+    assert sum(i == lab for i, (lab, _) in zip(intents, said) if lab != "none") >= 2, (utts, intents)
+    assert intents[-1] == "none"
     errors = sum(word_errors(s, u.text)[0] for (_, s), u in zip(said, utts))
     words = sum(word_errors(s, "")[1] for _, s in said)
-    assert errors / words < 0.8     # synthetic speech is hard for pocketsphinx; this is a floor
+    assert errors / words < 0.7     # synthetic speech is hard for pocketsphinx; this is a floor
+
+
+def test_noise_floor_is_deterministic_and_commands_merge_in_time_order():
+    from stargazer.cues.asr import _with_floor
+    from stargazer.cues.grammar import COMMANDS, Word, keyphrase_list, merge
+
+    x = np.zeros(1600, np.int16)
+    a, b = _with_floor(x, 4.0), _with_floor(x, 4.0)
+    assert a.dtype == np.int16 and np.array_equal(a, b) and 2 < a.std() < 6
+    assert np.array_equal(_with_floor(x, 0.0), x)
+    lines = keyphrase_list().splitlines()
+    assert len(lines) == len(COMMANDS) and lines[0] == f"{COMMANDS[0].phrase} /{COMMANDS[0].threshold:.0e}/"
+    words = [Word("you", 0, 20), Word("know", 21, 40), Word("so", 41, 60), Word("bench", 80, 99)]
+    assert merge(words, [Word("from the top", 35, 70)]) == "you from the top bench"
+    assert merge(words, []) == "you know so bench"
 
 
 def test_word_errors_and_bench_tables():

@@ -236,7 +236,8 @@ def transcribe_wav(path: str | Path, *, lm: str | Path = "instructor", t0: float
     return transcribe_pcm(read_wav(path), lm=lm, t0=t0, decoding=decoding)
 
 
-def microphone(*, device: str | None = None, lm: str | Path = "instructor", t0: float = 0.0) -> Iterator[Utterance]:
+def microphone(*, device: str | None = None, lm: str | Path = "instructor", t0: float = 0.0,
+               decoding: Decoding = DEFAULT) -> Iterator[Utterance]:
     """Utterances from a live microphone, via ALSA's ``arecord`` (Debian package alsa-utils).
 
     Raises ``RuntimeError`` at once, before any audio, when ``arecord`` is missing or cannot
@@ -253,16 +254,16 @@ def microphone(*, device: str | None = None, lm: str | Path = "instructor", t0: 
     try:
         proc.wait(timeout=0.3)  # a device it cannot open: arecord exits at once
     except subprocess.TimeoutExpired:
-        return _recorded(proc, lm, t0)
+        return _recorded(proc, lm, t0, decoding)
     lines = [ln.strip() for ln in proc.stderr.read().decode(errors="replace").splitlines() if ln.strip()]
     # ALSA explains itself over many lines; arecord's own last line says what failed
     raise RuntimeError(f"arecord could not record{' from ' + device if device else ''}: "
                        f"{lines[-1] if lines else 'exit code ' + str(proc.returncode)}")
 
 
-def _recorded(proc: subprocess.Popen, lm, t0: float) -> Iterator[Utterance]:
+def _recorded(proc: subprocess.Popen, lm, t0: float, decoding: Decoding) -> Iterator[Utterance]:
     try:
-        yield from transcribe_stream(proc.stdout, lm=lm, t0=t0)
+        yield from transcribe_stream(proc.stdout, lm=lm, t0=t0, decoding=decoding)
     finally:
         if proc.poll() is None:
             proc.terminate()

@@ -45,6 +45,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fast", action="store_true", help="--wav/--raw FILE: do not play the audio at its own pace")
     parser.add_argument("--lm", default="instructor",
                         help="language model: instructor (default, instructor speech), general, or an ARPA file")
+    parser.add_argument("--commands", action="store_true",
+                        help="also spot the command phrases of stargazer.cues.grammar beside the LM (off: on held-out "
+                             "speech it added wrong cues and no accuracy)")
     parser.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
 
@@ -97,17 +100,18 @@ def _stream(args):
 
 def run(args) -> int:
     from ..errors import UserError
-    from .asr import microphone, transcribe_stream
+    from .asr import Decoding, microphone, transcribe_stream
 
+    decoding = Decoding(commands=bool(getattr(args, "commands", False)))
     stream, close = _stream(args)
     if stream is None:
         try:
-            heard = microphone(device=args.device, lm=args.lm)
+            heard = microphone(device=args.device, lm=args.lm, decoding=decoding)
         except RuntimeError as err:  # no arecord, no device: before anything is printed
             raise UserError(f"stargazer listen: {err}; or give --wav FILE / --raw -") from None
         close = heard.close
     else:
-        heard = transcribe_stream(stream, lm=args.lm)
+        heard = transcribe_stream(stream, lm=args.lm, decoding=decoding)
     sock = None if args.no_send else socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     where = "" if sock is None else f" -> {args.to[0]}:{args.to[1]}"
     if not args.quiet:
