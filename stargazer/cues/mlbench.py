@@ -241,7 +241,7 @@ def asr_figures(path: str | Path | None = None, sentences: int = 24, lm: str = "
                                  f"{a['ours']['per_intent'][c]['predicted']} predicted, {a['ours']['per_intent'][c]['support']} said"
                                  if m == "precision" else ""))
     false_cmd = {k: sum(1 for c in clips if c[k]["intent"] not in ("none", c["label"])) for k in decodings}
-    rows_out.append(_row("wrong cues (a command not said)", float(false_cmd["baseline"]), float(false_cmd["ours"]),
+    rows_out.append(_row("wrong cues (a command not said)", false_cmd["baseline"], false_cmd["ours"],
                          "e.g. a zoom when none or high was said"))
     out["wrong_cues"] = false_cmd
     for k, v in lat.items():
