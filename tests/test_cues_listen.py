@@ -152,11 +152,14 @@ def test_streamed_latency_counts_the_closing_silence_and_the_decoding(closer_wav
     from stargazer.cues.asr import SAMPLE_RATE, read_wav
     from stargazer.cues.mlbench import streamed_latency
 
-    lat = streamed_latency(closer_wav)
-    assert 0.2 < lat < 1.5  # the segmenter needs some trailing silence; decoding is fast
-    # a second of silence before the speech moves the speech, not the latency
+    audio, decode = streamed_latency(closer_wav, parts=True)
+    assert 0.2 < audio < 1.2 and decode >= 0.0  # the segmenter needs some trailing silence, then it decodes
+    assert 0.2 < streamed_latency(closer_wav) < audio + 2.0  # the sum (decoding is wall time: load moves it)
+    # a second of silence before the speech moves the speech, not the latency (the audio part is
+    # the machine's load's business not at all: it must agree to the segmenter's frame)
     _write_wav(tmp_path / "later.wav", np.concatenate([np.zeros(SAMPLE_RATE, np.int16), read_wav(closer_wav)]),
                SAMPLE_RATE)
-    assert streamed_latency(tmp_path / "later.wav") == pytest.approx(lat, abs=0.15)
+    assert streamed_latency(tmp_path / "later.wav", parts=True)[0] == pytest.approx(audio, abs=0.05)
     _write_wav(tmp_path / "silent.wav", np.zeros(SAMPLE_RATE, np.int16), SAMPLE_RATE)
     assert streamed_latency(tmp_path / "silent.wav") is None  # nothing said, nothing to time
+    assert streamed_latency(tmp_path / "silent.wav", parts=True) == (None, None)

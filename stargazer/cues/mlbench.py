@@ -289,18 +289,22 @@ class _Counting:
         return out
 
 
-def streamed_latency(wav, lm: str = "instructor", decoding=None) -> float | None:
+def streamed_latency(wav, lm: str = "instructor", decoding=None, parts: bool = False):
     """Seconds from the end of speech in ``wav`` (a path or int16 samples at 16 kHz) to its
     utterance leaving the recogniser, when the audio arrives in real time (as from a
     microphone): the audio the segmenter needs after the speech to close the segment, plus the
-    decoding time. None if nothing was heard."""
-    return _streamed(wav, lm, decoding)[0]
+    decoding time. None if nothing was heard.  ``parts=True``: ``(audio_s, decode_s)`` instead
+    (the audio part does not depend on the machine's load; the decoding is wall time)."""
+    lat, _, audio = _streamed(wav, lm, decoding)
+    if lat is None:
+        return (None, None) if parts else None
+    return (audio, lat - audio) if parts else lat
 
 
 def cue_latency(wav, classifier, lm: str = "instructor", decoding=None) -> float | None:
     """:func:`streamed_latency` plus the intent classification of the last utterance: end of
     speech -> cue."""
-    lat, text = _streamed(wav, lm, decoding)
+    lat, text, _ = _streamed(wav, lm, decoding)
     if lat is None:
         return None
     t0 = time.perf_counter()
@@ -308,19 +312,22 @@ def cue_latency(wav, classifier, lm: str = "instructor", decoding=None) -> float
     return lat + time.perf_counter() - t0
 
 
-def _streamed(wav, lm, decoding) -> tuple[float | None, str]:
+def _streamed(wav, lm, decoding) -> tuple[float | None, str, float | None]:
     from .asr import DEFAULT, SAMPLE_RATE, read_wav, transcribe_stream
 
     pcm = read_wav(wav) if isinstance(wav, (str, Path)) else np.asarray(wav, np.int16)
     loud = np.nonzero(np.abs(pcm.astype(np.int32)) > 300)[0]
     if not len(loud):
-        return None, ""
+        return None, "", None
     end_of_speech = (loud[-1] + 1) / SAMPLE_RATE
     stream = _Counting(np.concatenate([pcm, np.zeros(2 * SAMPLE_RATE, np.int16)]).tobytes())
-    last, text = None, ""
+    last, text, audio = None, "", None
     for u in transcribe_stream(stream, lm=lm, decoding=decoding or DEFAULT):  # the last one ends with the speech
-        last, text = stream.pos / (2 * SAMPLE_RATE) + (time.perf_counter() - stream.t_read), u.text
-    return (None, "") if last is None else (last - end_of_speech, text)
+        audio = stream.pos / (2 * SAMPLE_RATE)
+        last, text = audio + (time.perf_counter() - stream.t_read), u.text
+    if last is None:
+        return None, "", None
+    return last - end_of_speech, text, audio - end_of_speech
 
 
 def table(figs: dict) -> list[str]:
