@@ -99,14 +99,15 @@ def speech_figures() -> dict:
 
     clf = IntentClassifier.load_default()
     clf.classify("warm up")
-    out: dict = {"title": "speech intent (MiniLM layers 6+4+2 + logistic head; baseline = paper's prototype)", "family_cv": clf.info.get("family_cv"), "files": {}}
+    out: dict = {"title": "speech intent (MiniLM layers 6+4+2 head mixed with a char n-gram head; baseline = paper's prototype)", "family_cv": clf.info.get("family_cv"), "files": {}}
     rows = []
     fcv = clf.info.get("family_cv") or {}
     notes = {"family-grouped CV": "whole phrasing families held out (pessimistic)",
              "speech_dev.tsv": "seen while choosing features (optimistic)",
              "speech_holdout.tsv": "seen while choosing data (optimistic)",
              "speech_final.tsv": "never used for a choice", "speech_blind.tsv": "never used for a choice; ASR-like text",
-             "speech_unseen.tsv": "#11: greetings, close/top/look senses, back to normal; never used for a choice"}
+             "speech_unseen.tsv": "#11: greetings, close/top/look senses, back to normal; never used for a choice",
+             "speech_fresh.tsv": "#11 round 5: written before its tuning, never used for a choice"}
 
     def pr_rows(source, sc, n=None):
         for c in ("tight", "high"):
@@ -142,6 +143,24 @@ def speech_figures() -> dict:
     rows.append(_row("transcript -> intent [ms], median wall", PAPER["speech"]["latency_ms"], med,
                      f"p95 {p95:.1f} ms; {_load()}; paper's 2.4 s includes cloud STT"))
     rows.append(_row("transcript -> intent [ms], median CPU", None, cpu, "1 torch thread: = wall time on an idle core"))
+    # CPU per call, p50 and p99: ours (TorchScript trace of the encoder) beside the eager encoder it replaced
+    emb = clf._embedder()
+    cpu_ms = {}
+    for mode, trace in (("eager", False), ("trace", True)):
+        old, emb.TRACE = emb.TRACE, trace
+        try:
+            c = []
+            for s in all_sentences:
+                c0 = time.thread_time()
+                clf.classify(s)
+                c.append(1e3 * (time.thread_time() - c0))
+        finally:
+            emb.TRACE = old
+        cpu_ms[mode] = (float(np.median(c)), float(np.percentile(c, 99)))
+    out["latency_ms"]["cpu_p50_p99"] = cpu_ms
+    for i, q in enumerate(("p50", "p99")):
+        rows.append(_row(f"transcript -> intent [ms], CPU {q}", cpu_ms["eager"][i], cpu_ms["trace"][i],
+                         "baseline: eager encoder (before #11); ours: TorchScript trace; target <= 20 ms" if i == 0 else ""))
     out["rows"] = rows
     out["classes"] = list(INTENTS)
     return out

@@ -223,6 +223,64 @@ def main(out_path: str) -> None:
     fam("none", "outro", "that's it for this video, thanks for watching", "if you liked this, subscribe for more",
         "see you in the next tutorial", "I hope this helped you {t}", "leave a comment if you tried it")
 
+    # ---------------- round 5 (issue #11, family-grouped CV): concepts that lived in one family only
+    # (so a fold that held it out had nothing like it), more ways to end a modifier, and more
+    # senses of close / top / look / high in instructions.  Written from the fold errors on the
+    # training families, not from any test file.
+    fam("tight", "show-me-closer", "show me {o} more closely", "can I see {o} closer", "show us a closer picture of {o}",
+        "I'd like to see {o} closer", "could you show {o} closer to the camera")
+    fam("tight", "lean-in", "lean in on {o}", "lean the camera in towards my hands", "let's lean in and look at {o}",
+        "lean in a little closer here")
+    fam("tight", "inches-away", "as if you were an inch away from {o}", "put the lens just a few centimetres from {o}",
+        "right up against {o} with the camera", "bring the lens almost touching {o}")
+    fam("tight", "every-bit-visible", "so every scratch on {o} is visible, go closer", "I want the texture of {o} to be clear, get in close",
+        "so the tiny marks on {o} show, come in", "make sure the small print on {o} is readable, move in")
+    fam("tight", "narrow-frame", "narrow the shot to just my hands", "just my fingers in the frame please", "only {o} in the shot",
+        "cut out everything but {o}", "frame only my hands and {o}")
+    fam("tight", "stay-close", "stay in close while I do this", "keep it close on {o} for this step", "hold the close view while I work on {o}",
+        "stay tight on my hands for a moment")
+    fam("tight", "visible-question", "is {o} visible from there? let's get nearer", "can everyone see that? let's get a closer view",
+        "can you make out {o}? come in closer", "is it clear on screen? go in a bit")
+    fam("tight", "detail-shot-nouns", "a detail shot of {o}", "the close shot please", "a detailed view of {o} now", "an intimate view of my hands on {o}",
+        "close framing on {o}")
+    fam("high", "above-head", "show the table as if from above my head", "from over my head you'd see {o} like this",
+        "look over my head down onto the table", "up over my head, pointing down at {o}")
+    fam("high", "sky-view", "a sky view of the bench", "as if from the sky, looking down", "a view from way above the table",
+        "from high in the air you'd see {o} like this")
+    fam("high", "top-shot-nouns", "a top shot please", "the overhead shot now", "an overhead angle on {o}", "top angle please",
+        "a high shot of the bench")
+    fam("high", "look-from-up-there", "let's look at this from up there", "see it from up there looking down", "go up there and look down at {o}",
+        "from up there you see every piece")
+    fam("high", "higher-camera", "a higher camera position looking down at {o}", "raise the view higher and tilt it down", "higher up, angled down at {o}",
+        "take the camera higher and look down")
+    fam("high", "downwards-shot", "a shot looking downwards at {o}", "look downwards onto the table", "a downwards angle onto the pieces",
+        "point the view downwards at {o} from up high")
+    fam("high", "chessboard", "like looking at a chessboard from above", "see the parts like a board game from overhead",
+        "a view like a map on the table, from the top", "the grid of pieces from straight above")
+    fam("none", "greeting-lesson", "good afternoon and welcome to the class", "hi folks, this one is about how to {t}",
+        "in this tutorial you will learn to {t}", "today's project: we {t}", "hello again, I'm Jo and this is how I {t}")
+    fam("none", "intro-close-look", "in this video we'll take a closer look at how to {t}", "today we take a close look at how you {t}",
+        "this lesson looks closely at how to {t}", "in this series we look in detail at how to {t}", "hi, today a closer look at how to {t}")
+    fam("none", "close-verb5", "close the zipper on the pouch", "close the drawer so nothing falls out", "close the clasp on {o}",
+        "close the browser tab with the manual", "close the clamp jaws around {o}")
+    fam("none", "top-noun5", "the top edge of {o} must be straight", "the top side faces up", "turn it top side down",
+        "the top and bottom pieces are the same", "top it with a second layer")
+    fam("none", "look-sense5", "give {o} a polished look", "the look we are going for is rustic", "look at the clock, ten minutes left",
+        "look, I made a small mistake there", "this looks much better now")
+    fam("none", "back-normal5", "that's it for the close-up, back to normal", "okay, regular view again", "go back out",
+        "back to the full view", "return to the main shot", "we're done with the top view, go back", "enough of the overhead, back to normal",
+        "thanks, you can go back to the normal angle")
+    fam("none", "wide-again", "show the whole bench again", "let's see everything again", "wide shot please", "pull the camera back",
+        "widen the view a bit", "step back so the whole table is in view")
+    fam("none", "high-sense5", "a high gloss finish looks best", "this is the high end model", "the glue is on the high shelf",
+        "the pressure is too high", "set the speed to high and wait")
+    fam("none", "above-sense5", "the temperature should stay above twenty degrees", "the line above the mark is for the next cut",
+        "cut the thread just above the knot", "the hole goes above the hinge")
+    fam("none", "narration-see", "as you can see the glue turns clear", "you'll notice it gets warm", "watch as the colour changes over a minute",
+        "see, {o} is nice and level", "you can tell it's dry when it goes pale")
+    fam("none", "close-adj5", "keep your fingers close together", "the two lines are close but not touching", "it was a close one",
+        "close to the edge is where it breaks", "stand close to the bench")
+
     # registers the speech recogniser produces: fillers, repeats, context before or after
     FILL = ["um ", "uh ", "so um ", "okay so uh ", "right so ", "yeah so ", "and uh ", "alright um ", "you know ", "so basically "]
     CTX_PRE = ["this is the tricky bit so ", "now that the glue is set ", "before we move on ", "okay this part matters so ",
@@ -265,7 +323,7 @@ def main(out_path: str) -> None:
     norm = lambda t: " ".join(re.sub(r"[^\w'\- ]+", " ", t.lower()).split())
     here = os.path.dirname(os.path.abspath(__file__))
     seen = set()
-    for name in ("speech_dev.tsv", "speech_holdout.tsv", "speech_final.tsv", "speech_blind.tsv", "speech_unseen.tsv"):
+    for name in ("speech_dev.tsv", "speech_holdout.tsv", "speech_final.tsv", "speech_blind.tsv", "speech_unseen.tsv", "speech_fresh.tsv"):
         with open(os.path.join(here, name)) as fh:
             seen |= {norm(line.split("\t")[-1]) for line in fh.read().splitlines()[1:] if line.strip()}
     out = []
