@@ -114,10 +114,10 @@ def test_unseen_files_meet_targets(clf, name):
     assert sc["high"]["precision"] >= hp and sc["high"]["recall"] >= hr, (name, sc["high"])
 
 
-@pytest.mark.parametrize("name, most", [("unseen", 2), ("fresh", 3)])
+@pytest.mark.parametrize("name, most", [("unseen", 2), ("fresh", 2)])
 def test_the_kinds_that_made_false_cues_are_none(clf, name, most):
     """#11's kinds (greetings, close / top / look in other senses, back to normal), 50 in each
-    file: at most `most` become a cue (the shipped model: 2 and 2)."""
+    file: at most `most` become a cue (the shipped model: 1 and 1; before round 5: 1 and 2)."""
     import csv
 
     with open(DEFAULT_TEST_FILES[name], newline="") as fh:
