@@ -100,6 +100,10 @@ class PlannerConfig:
     #: is ever executed, so constraining it bounds every waypoint the arm receives; the last
     #: step keeps the plan heading somewhere well-conditioned.
     manipulability_steps: tuple[int, ...] = (1, -1)
+    #: "rti" only: when the shifted warm start needs more soft-constraint slack than this
+    #: (summed), also try the plan that holds the current configuration and start from the
+    #: better of the two (0 = always the shifted plan, the behaviour before #14)
+    reseed_slack: float = 0.01
     #: conditioning proxies: elbow q4 <= elbow_max, wrist q6 >= wrist_min (rad)
     elbow_max: float = -0.35
     wrist_min: float = 0.35
@@ -223,6 +227,8 @@ class CameraPlanner:
         self.capped = 0
         #: "rti" ticks whose GN step was rejected and IPOPT solved instead
         self.rti_fallbacks = 0
+        #: "rti" ticks that started from the held configuration instead of the shifted plan
+        self.reseeds = 0
         #: why the last fallback happened (solver status), for logs and benchmarks
         self.last_failure: str | None = None
         self._orbit_starts: dict[float, tuple[float, np.ndarray]] = {}
@@ -264,6 +270,7 @@ class CameraPlanner:
             p = self._parameters(inp.t, q0, dq0, req)
             lbx, ubx = self._bounds(q0)
             x0 = np.concatenate([np.clip(warm[1:].ravel(), lbx[: 7 * N], ubx[: 7 * N]), np.zeros(self._nslack)])
+            x0 = self._reseeded(x0, q0, p, lbx, ubx)
             if self._fail_next > 0:
                 self._fail_next -= 1
                 raise _SolveFailed("injected failure")
@@ -349,6 +356,28 @@ class CameraPlanner:
         if tau <= 0:
             return np.zeros_like(k)
         return tau * (1.0 - np.exp(-k / tau))
+
+    def _reseeded(self, x0, q0, p, lbx, ubx):
+        """The shifted warm start, or the plan that holds ``q0`` when that is better ("rti" only).
+
+        A shifted plan whose later steps violate a soft constraint (the manipulability floor
+        at step N) costs ``_RHO`` per unit of slack, which swamps every other term: the Gauss-
+        Newton steps then only push that slack around and the camera stays where it is (a
+        high angle held at 34 deg where 41 deg was reachable).  Restarting from the constant
+        plan at ``q0`` when its merit is lower gets out; :attr:`reseeds` counts it.
+        """
+        if self.config.solver != "rti" or self.config.reseed_slack <= 0:
+            return x0
+        N = self.config.horizon
+        sl, f = self._least_slacks(x0, p)
+        if float(np.sum(sl)) <= self.config.reseed_slack:
+            return x0
+        hold = np.concatenate([np.clip(np.tile(q0, N), lbx[: 7 * N], ubx[: 7 * N]), np.zeros(self._nslack)])
+        sl_h, f_h = self._least_slacks(hold, p)
+        if f_h < f:
+            self.reseeds += 1
+            return hold
+        return x0
 
     # -- fallback -------------------------------------------------------------------------
     def _shifted(self, q0):
