@@ -54,11 +54,15 @@ def test_high_angle_reports_the_camera_pitch_of_each_interval():
     want = np.degrees(np.arcsin(-z[2]))
     shot = lambda t, angle: {"t": t, "shot": "action", "kind": "action", "modifiers": {"angle": angle}, "cue": None}  # noqa: E731
     recs = {"/director/shot": [shot(0.0, "standard"), shot(2.0, "high"), shot(5.0, "standard")],
-            "/planner": [{"t": k * 0.1, "status": "ok", "q": q.tolist(), "framing_error_actual": 0.0} for k in range(80)]}
+            "/planner": [{"t": k * 0.1, "status": "ok", "q": q.tolist(),
+                          "framing_error_actual": 0.5 if 20 <= k < 30 else 0.01} for k in range(80)]}
     m = compute_metrics(recs, duration=8.0)
     (h,) = m["high_angle"]
     assert (h["t0"], h["t1"]) == (2.0, 5.0)
     assert h["pitch_deg_p50"] == pytest.approx(want) and h["pitch_deg_max"] == pytest.approx(want)
+    # framed or not once the camera had a second to climb (the first second's 0.5 does not count)
+    assert h["framing_error_p50"] == pytest.approx(0.01) and h["framing_error_p95"] == pytest.approx(0.01)
+    assert "framing_error_truth_p50" not in h  # no truth in this take
     assert m["high_angle_otherwise_pitch_deg_p50"] == pytest.approx(want)
     assert compute_metrics({**recs, "/planner": [{**p, "q": None} for p in recs["/planner"]]},
                            duration=8.0)["high_angle"] == []  # no joint solutions kept: nothing to say

@@ -101,8 +101,8 @@ class PlannerConfig:
     #: step keeps the plan heading somewhere well-conditioned.
     manipulability_steps: tuple[int, ...] = (1, -1)
     #: "rti" only: when the shifted warm start needs more soft-constraint slack than this
-    #: (summed), also try the plan that holds the current configuration and start from the
-    #: better of the two (0 = always the shifted plan, the behaviour before #14)
+    #: (summed), hold its steps from the first one below the manipulability floor on
+    #: (:meth:`CameraPlanner._reseeded`; 0 = always the shifted plan, the behaviour before #14)
     reseed_slack: float = 0.01
     #: conditioning proxies: elbow q4 <= elbow_max, wrist q6 >= wrist_min (rad)
     elbow_max: float = -0.35
@@ -227,7 +227,7 @@ class CameraPlanner:
         self.capped = 0
         #: "rti" ticks whose GN step was rejected and IPOPT solved instead
         self.rti_fallbacks = 0
-        #: "rti" ticks that started from the held configuration instead of the shifted plan
+        #: "rti" ticks whose warm start was cut below the manipulability floor (:meth:`_reseeded`)
         self.reseeds = 0
         #: why the last fallback happened (solver status), for logs and benchmarks
         self.last_failure: str | None = None
@@ -270,7 +270,7 @@ class CameraPlanner:
             p = self._parameters(inp.t, q0, dq0, req)
             lbx, ubx = self._bounds(q0)
             x0 = np.concatenate([np.clip(warm[1:].ravel(), lbx[: 7 * N], ubx[: 7 * N]), np.zeros(self._nslack)])
-            x0 = self._reseeded(x0, q0, p, lbx, ubx)
+            x0 = self._reseeded(x0, p)
             if self._fail_next > 0:
                 self._fail_next -= 1
                 raise _SolveFailed("injected failure")
@@ -357,27 +357,35 @@ class CameraPlanner:
             return np.zeros_like(k)
         return tau * (1.0 - np.exp(-k / tau))
 
-    def _reseeded(self, x0, q0, p, lbx, ubx):
-        """The shifted warm start, or the plan that holds ``q0`` when that is better ("rti" only).
+    def _reseeded(self, x0, p):
+        """The shifted warm start, cut where it falls below the manipulability floor ("rti" only).
 
-        A shifted plan whose later steps violate a soft constraint (the manipulability floor
-        at step N) costs ``_RHO`` per unit of slack, which swamps every other term: the Gauss-
-        Newton steps then only push that slack around and the camera stays where it is (a
-        high angle held at 34 deg where 41 deg was reachable).  Restarting from the constant
-        plan at ``q0`` when its merit is lower gets out; :attr:`reseeds` counts it.
+        Only steps 1 and N carry the floor, so a plan can pass through a singular stretch in
+        between and end beyond it.  Shifted tick after tick, such a plan keeps its last step
+        below the floor; the slack's ``_RHO`` penalty then swamps every other term and the
+        camera stays put (a lego take held a high angle at 34 deg where 42 deg was reachable,
+        at a cost of ~450).  When the shifted plan needs more slack than ``reseed_slack``, its
+        steps from the first one below the floor on are held at the step before, if that
+        lowers the merit; :attr:`reseeds` counts it.
         """
-        if self.config.solver != "rti" or self.config.reseed_slack <= 0:
+        cfg = self.config
+        if cfg.solver != "rti" or cfg.reseed_slack <= 0:
             return x0
-        N = self.config.horizon
-        sl, f = self._least_slacks(x0, p)
-        if float(np.sum(sl)) <= self.config.reseed_slack:
+        N = cfg.horizon
+        slack, f = self._least_slacks(x0, p)
+        if float(np.sum(slack)) <= cfg.reseed_slack:
             return x0
-        hold = np.concatenate([np.clip(np.tile(q0, N), lbx[: 7 * N], ubx[: 7 * N]), np.zeros(self._nslack)])
-        sl_h, f_h = self._least_slacks(hold, p)
-        if f_h < f:
-            self.reseeds += 1
-            return hold
-        return x0
+        Q = x0[: 7 * N].reshape(N, 7)
+        low = next((k for k in range(N) if self.kin.manipulability(Q[k]) < cfg.min_manipulability), None)
+        if not low:  # none below the floor, or already step 1: nothing to cut
+            return x0
+        cut = Q.copy()
+        cut[low:] = Q[low - 1]
+        xc = np.concatenate([cut.ravel(), x0[7 * N:]])
+        if self._least_slacks(xc, p)[1] >= f:
+            return x0
+        self.reseeds += 1
+        return xc
 
     # -- fallback -------------------------------------------------------------------------
     def _shifted(self, q0):

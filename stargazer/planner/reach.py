@@ -28,7 +28,10 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["SteepestView", "steepest_view"]
+__all__ = ["SteepestView", "steepest_view", "TOP_SEED"]
+
+#: a posture reaching up and out over the bench, looking down: the first start of the search
+TOP_SEED = (0.0, 0.4, 0.0, -0.8, 0.0, 1.2, 0.785)
 
 
 @dataclass(frozen=True)
@@ -48,7 +51,7 @@ def steepest_view(subject: Sequence[float], config=None, kin=None, min_manipulab
 
     ``config`` is a :class:`~stargazer.planner.mpc.PlannerConfig` (its bounds and floor);
     ``min_manipulability`` overrides its floor (0 = none).  ``starts`` random starts besides
-    the planner's rest posture (fixed ``seed``).
+    :data:`TOP_SEED` and the planner's rest posture (fixed ``seed``).
     """
     import casadi as ca
 
@@ -89,7 +92,8 @@ def steepest_view(subject: Sequence[float], config=None, kin=None, min_manipulab
                        {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 300})
     rng = np.random.default_rng(seed)
     best = None
-    for q0 in [np.asarray(cfg.rest_q, float)] + [rng.uniform(lo, hi) for _ in range(starts)]:
+    seeds = [np.asarray(TOP_SEED, float), np.asarray(cfg.rest_q, float)]
+    for q0 in seeds + [rng.uniform(lo, hi) for _ in range(starts)]:
         sol = solver(x0=np.clip(q0, lo, hi), lbx=lo, ubx=hi, lbg=lbg, ubg=ubg)
         if not solver.stats()["success"]:
             continue

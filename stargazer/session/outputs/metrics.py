@@ -31,8 +31,10 @@ What is measured:
   ones; ``false_modifier_activations`` / ``false_modifier_activations_per_min``: times the take
   went tight or high where the scenario never asked for it (see :func:`modifier_agreement`);
 * ``high_angle``: every interval with the ``high`` angle modifier, the camera's pitch below the
-  horizontal (degrees, from the planner's joint solution) p50 and max, and ``pitch_deg_p50``
-  of the rest of the take beside them (``high_angle_otherwise_pitch_deg_p50``);
+  horizontal (degrees, from the planner's joint solution) p50 and max, the framing error from
+  :data:`HIGH_SETTLE_S` into the interval on (``framing_error_p50/p95``, and
+  ``framing_error_truth_p50/p95`` in simulated takes), and ``pitch_deg_p50`` of the rest of the
+  take beside them (``high_angle_otherwise_pitch_deg_p50``);
 * ``planner``: solve time p50/p99, failures (status other than ``ok``);
 * ``limits``: 1 kHz limit violations (from :class:`~stargazer.robot.limits_check.LimitMonitor`);
 * ``recoveries``: times the arm had to stop (``/session/event`` kind ``stop``), by reason.
@@ -200,6 +202,10 @@ def _pitch_deg(kin, q) -> float | None:
     return float(np.degrees(np.arcsin(np.clip(-z[2], -1.0, 1.0))))
 
 
+#: seconds into a high-angle interval before its framing error counts (the camera is climbing)
+HIGH_SETTLE_S = 1.0
+
+
 def _high_angle(intervals, planner, ptimes) -> tuple[list[dict], float | None]:
     """The camera's pitch over each ``high``-angle interval, and its median elsewhere."""
     spans: list[list[float]] = []
@@ -218,8 +224,15 @@ def _high_angle(intervals, planner, ptimes) -> tuple[list[dict], float | None]:
     for t0, t1 in spans:
         i0, i1 = bisect.bisect_left(ptimes, t0 - 1e-9), bisect.bisect_left(ptimes, t1 - 1e-9)
         pitch = [_pitch_deg(kin, planner[i]["q"]) for i in range(i0, i1) if planner[i].get("q") is not None]
-        out.append({"t0": round(t0, 3), "t1": round(t1, 3), "pitch_deg_p50": _pct(pitch, 50),
-                    "pitch_deg_max": max((x for x in pitch if x is not None), default=None)})
+        rec = {"t0": round(t0, 3), "t1": round(t1, 3), "pitch_deg_p50": _pct(pitch, 50),
+               "pitch_deg_max": max((x for x in pitch if x is not None), default=None)}
+        # is the subject still framed up there?  (after the camera has had HIGH_SETTLE_S to climb)
+        s0 = bisect.bisect_left(ptimes, t0 + HIGH_SETTLE_S - 1e-9)
+        for key, field in (("framing_error", "framing_error_actual"), ("framing_error_truth", "framing_error_truth")):
+            errs = [planner[i].get(field) for i in range(s0, i1)]
+            if any(e is not None for e in errs):
+                rec[f"{key}_p50"], rec[f"{key}_p95"] = _pct(errs, 50), _pct(errs, 95)
+        out.append(rec)
     rest = [i for i, t in enumerate(ptimes) if not any(a <= t < b for a, b in spans)][::10]  # a sample a second
     other = _pct([_pitch_deg(kin, planner[i]["q"]) for i in rest if planner[i].get("q") is not None], 50)
     return out, other
