@@ -5,9 +5,10 @@
 #   instructor    a hand above the shoulder for 1 s (then stays until the instructor points)
 #   object/truck  single-hand pointing frames what the finger points at; a fast sweep trucks
 #   gaze          looking at the camera for 1 s gives the instructor shot while it lasts (new:
-#                 the paper had no gaze cue; a study participant asked for it)
+#                 the paper had no gaze cue; a study participant asked for it); it ends 0.25 s
+#                 after the look, but not within 1 s of its start
 #   orbit         two-hand pointing orbits the fingertips' midpoint while the hands present
-#                 (new: the paper ran a fixed 10 s arc); it ends 0.5 s after the hands drop, but
+#                 (new: the paper ran a fixed 10 s arc); it ends 0.25 s after the hands drop, but
 #                 not before the orbit shot's 3 s minimum dwell; an explicit cue (raise hand,
 #                 single-hand pointing) interrupts it
 #   action        the default: follow the hands
@@ -40,12 +41,13 @@ main:
         - subtree: pointing
           presenting: "{presenting}"
         - sequence:
-            - cue: facing_camera for 1.0s debounce 0.5s
+            - cue: facing_camera for 0.75s debounce 0.25s   # + the detector's 0.25 s: 1 s of looking
             - shot: instructor
               preempt: true
+              dwell: 1s        # while the look lasts (the instructor shot's own dwell is 2 s)
           name: gaze
         - sequence:
-            - cue: two_hand_point for 0.3s debounce 0.5s
+            - cue: two_hand_point for 0.3s debounce 0.25s
             - set: {presenting: false}
             - shot: orbit
               preempt: true    # dwell: the orbit shot's min_dwell (3 s); paper.yaml: dwell 10s

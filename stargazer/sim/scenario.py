@@ -18,8 +18,9 @@ The expected shot follows the paper's behaviour: a raised hand (held 1 s) gives 
 shot that persists until the instructor points; pointing gives an object shot while it lasts,
 a horizontal finger sweep a truck, two-hand pointing an orbit; otherwise an action shot.
 Speech asks for tight framing or a high angle until a hand is hidden behind the body (reset).
-Each change is expected at the moment the cue becomes recognisable (the gesture is formed,
-plus the documented hold), not when the motion starts.
+Each change is expected at the moment the cue becomes recognisable (the hand's shape is a point,
+or the hand is above the shoulder: :data:`RECOGNISED`), plus the documented hold or a reaction
+allowance (:data:`REACTION`), not when the motion starts nor when the arm arrives.
 """
 
 from __future__ import annotations
@@ -62,10 +63,20 @@ ACTIONS: dict[str, tuple[bool, dict[str, tuple[Any, Any]]]] = {
 }
 _COMMON = {"do", "t", "expect", "wait", "note"}
 
-#: how long after a gesture is formed its cue is expected to take effect (seconds)
+#: how long after a gesture is recognisable (:attr:`Action.recognised`) its cue is expected to take
+#: effect (seconds)
 REACTION = {"raise_hand": 1.0, "point": 0.3, "sweep": 0.5, "present_two_hands": 0.4,
             "say": 0.6, "hide_hand": 0.5, "look_at_camera": 0.6, "release": 0.4}
 SPEAKING_RATE = 2.6  # words per second for ``say`` without a duration
+
+#: the fraction of a gesture's ``reach`` after which its cue is recognisable (issue #14).  The paper
+#: classifies pointing from the hand's shape (index out, the other three fingers curled; 85 %
+#: confidence, then a low-pass filter), and the simulated hand's shape blends into the point over
+#: the reach with minimum jerk: it is a point by the dataset's definition (``HandPose.is_pointing``)
+#: from about half way (0.37-0.52 of the reach in the bundled scenarios), while the arm is still
+#: on its way to the target.  A raised hand is "a hand above the shoulder for a short period (1 s)":
+#: the hold counts from when the hand passes the shoulder, 0.56-0.67 of the reach.
+RECOGNISED = {"point": 0.5, "sweep": 0.5, "present_two_hands": 0.5, "raise_hand": 0.6}
 
 
 @dataclass
@@ -91,6 +102,14 @@ class Action:
     def onset(self) -> float:
         """When the gesture is formed (start + reach), the physical start being ``start``."""
         return self.start + float(self.args.get("reach", 0.0))
+
+    @property
+    def recognised(self) -> float:
+        """When the gesture's cue is recognisable: ``start + RECOGNISED[kind] * reach`` (the hand
+        shape is a point, or the hand is above the shoulder), else :attr:`onset`."""
+        if self.kind not in RECOGNISED:
+            return self.onset
+        return self.start + RECOGNISED[self.kind] * float(self.args.get("reach", 0.0))
 
 
 @dataclass
@@ -207,16 +226,16 @@ class Scenario:
         for a in self.actions:
             k = a.kind
             if k == "raise_hand":
-                events.append((a.onset + REACTION["raise_hand"], 1, "subject", "instructor"))
+                events.append((a.recognised + REACTION["raise_hand"], 1, "subject", "instructor"))
             elif k == "point":
-                events.append((a.onset + REACTION["point"], 1, "subject", a.expect or "object"))
+                events.append((a.recognised + REACTION["point"], 1, "subject", a.expect or "object"))
                 events.append((a.end - a.args["reach"] * 0.5 + REACTION["release"], 0, "release", None))
             elif k == "sweep":
-                events.append((a.onset + REACTION["point"], 1, "subject", "object"))
+                events.append((a.recognised + REACTION["point"], 1, "subject", "object"))
                 events.append((a.onset + a.args["hold"] + REACTION["sweep"], 1, "subject", a.expect or "truck"))
                 events.append((a.end - a.args["reach"] * 0.5 + REACTION["release"], 0, "release", None))
             elif k == "present_two_hands":
-                events.append((a.onset + REACTION["present_two_hands"], 1, "subject", a.expect or "orbit"))
+                events.append((a.recognised + REACTION["present_two_hands"], 1, "subject", a.expect or "orbit"))
                 events.append((a.end - a.args["reach"] * 0.5 + REACTION["release"], 0, "release", None))
             elif k == "say":
                 intent = a.args["intent"]
