@@ -69,15 +69,20 @@ def test_tour_shots_the_papers_tree(paper_tour, t, shot):
 def test_the_default_tree_cuts_to_the_instructor_when_they_look_at_the_camera(library, tmp_path):
     script = """
 always: [hands_visible]
-duration: 8s
+duration: 9s
 cues:
   - {flag: facing_camera, from: 1s, to: 4s}
   - {flag: facing_camera, from: 5s, to: 5.4s}
+  - {flag: facing_camera, from: 6s, to: 6.8s}
 """
     out = run(TREES / "stargazer.yaml", script, library, tmp_path)
-    assert out[1.9].shot == "action" and out[2.0].shot == "instructor"  # facing for 1 s
-    assert out[4.3].shot == "instructor" and out[4.4].shot == "action"  # 0.5 s debounce after its last frame (3.9 s)
-    assert all(out[t].shot == "action" for t in (5.5, 6.0, 7.0))        # a glance is not a look
+    # facing for 0.75 s (the detector's flag, itself 0.25 s late: 1 s of looking)
+    assert out[1.7].shot == "action" and out[1.8].shot == "instructor"
+    assert out[4.1].shot == "instructor" and out[4.2].shot == "action"  # 0.25 s debounce after its last frame (3.9 s)
+    assert all(out[t].shot == "action" for t in (5.5, 5.9, 6.5))        # a glance is not a look
+    # a short look: the shot lasts the gaze's 1 s dwell (from 6.8 s), not the instructor shot's 2 s
+    assert out[6.7].shot == "action" and out[6.8].shot == "instructor"
+    assert out[7.7].shot == "instructor" and out[7.8].shot == "action"
     assert {o.shot for o in run(TREES / "paper.yaml", script, library, tmp_path).values()} == {"action"}
 
 
