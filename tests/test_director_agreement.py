@@ -25,17 +25,19 @@ from stargazer.shots.library import ShotLibrary
 from stargazer.sim.scenario import Scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-CORNERS = ROOT / "stargazer" / "sim" / "scenarios" / "corners.yaml"
+SCENARIOS = ROOT / "stargazer" / "sim" / "scenarios"
 RATE = 30.0
 
 
-def piece(tmp_path: Path, first: int, last: int, durations: dict[int, float] | None = None) -> Scenario:
-    """Actions ``first..last`` (inclusive, 0-based) of corners; ``durations`` shortens some of them."""
-    doc = yaml.safe_load(CORNERS.read_text())
+def piece(tmp_path: Path, first: int, last: int, durations: dict[int, float] | None = None,
+          scenario: str = "corners") -> Scenario:
+    """Timeline entries ``first..last`` (inclusive, 0-based) of a bundled scenario; ``durations``
+    shortens some of them."""
+    doc = yaml.safe_load((SCENARIOS / f"{scenario}.yaml").read_text())
     timeline = [dict(a) for a in doc["timeline"][first:last + 1]]
     for i, d in (durations or {}).items():
         timeline[i - first]["duration"] = d
-    p = tmp_path / f"corners-{first}-{last}.yaml"
+    p = tmp_path / f"{scenario}-{first}-{last}.yaml"
     p.write_text(yaml.safe_dump({"name": p.stem, "seed": doc["seed"], "props": doc["props"], "timeline": timeline}))
     return Scenario.load(p)
 
