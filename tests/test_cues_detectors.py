@@ -145,6 +145,31 @@ def test_two_hand_pointing_and_fingertip_mid(tmp_path):
     assert not any(on_between(cues, "two_hand_point", 0, a.start))
 
 
+def test_a_skeleton_dropout_while_both_hands_point_keeps_fingertip_mid(tmp_path):
+    """#14: the left hand's skeleton joints drop out for 1 s mid-presentation (the webcam still sees
+    the point): the orbit's subject stays, so the orbit does not end and restart with a new dwell."""
+    text = ("props: {box: [1.3, 0.0, 0.05]}\ntimeline:\n  - do: work\n    duration: 3\n"
+            "  - do: present_two_hands\n    target: box\n    duration: 6\n  - do: idle\n    duration: 2\n")
+    gap = (6.0, 7.0)
+
+    def drop_left(f):
+        if not gap[0] <= f.t < gap[1]:
+            return f
+        return InstructorState(t=f.t, joints={k: v for k, v in f.joints.items() if k not in ("wrist_left", "hand_tip_left")},
+                               head_direction=f.head_direction, landmarks=f.landmarks)
+
+    sc, cues = run(text, tmp_path, sensor=SensorModel(joint_dropout=0.0, frame_drop=0.0), mutate=drop_left)
+    during = [c for c in cues if gap[0] <= c.t <= gap[1] + 0.1]
+    assert all(c.flag("two_hand_point") for c in during)
+    assert all(c.point("fingertip_mid") is not None for c in during)
+    assert all(c.point("fingertip_left") is not None for c in during)
+    # a hand that does not point is not held beyond hands.hold_missing_s (0.5 s)
+    _, idle = run(text, tmp_path, sensor=SensorModel(joint_dropout=0.0, frame_drop=0.0),
+                  mutate=lambda f: drop_left(InstructorState(t=f.t, joints=f.joints, head_direction=f.head_direction,
+                                                             landmarks={k: v for k, v in f.landmarks.items() if k != "left"})))
+    assert all(c.point("fingertip_left") is None for c in idle if gap[0] + 0.6 <= c.t < gap[1])
+
+
 def test_torso_normal_follows_a_turn(tmp_path):
     sc, cues = run("timeline:\n  - do: turn\n    yaw: 30\n    offset: 2\n  - do: work\n    duration: 6\n", tmp_path)
     before = cues[20].value("torso_normal")

@@ -49,17 +49,18 @@ class HandTracker:
                 if v is not None:
                     self._last[f"{part}_{side}"] = (state.t, v)
 
-    def _get(self, key: str, hold: bool = True) -> np.ndarray | None:
+    def _get(self, key: str, hold: bool = True, hold_s: float | None = None) -> np.ndarray | None:
         rec = self._last.get(key)
         if rec is None:
             return None
         t, v = rec
-        if self.t - t > (self.hold_s if hold else 1e-9):
+        if self.t - t > ((self.hold_s if hold_s is None else hold_s) if hold else 1e-9):
             return None
         return v
 
-    def tip(self, side: str) -> np.ndarray | None:
-        return self._get(f"hand_tip_{side}")
+    def tip(self, side: str, hold_s: float | None = None) -> np.ndarray | None:
+        """The hand tip, held ``hold_s`` (default: the tracker's) after it was last seen."""
+        return self._get(f"hand_tip_{side}", hold_s=hold_s)
 
     def wrist(self, side: str) -> np.ndarray | None:
         return self._get(f"wrist_{side}")

@@ -117,16 +117,21 @@ class CueDetector:
             points["eyes"] = h + np.array([0.0, 0.0, -0.04]) + 0.08 * fwd
 
         # hands ------------------------------------------------------------------------
+        pointing = self.pointing.update(state)  # (from the webcam's landmarks, not the skeleton)
         tips = {s: self.hands.tip(s) for s in SIDES}
         wrists = {s: self.hands.wrist(s) for s in SIDES}
+        # a pointing hand's tip is held while its point cue stays on, as the focus is: the orbit
+        # frames both tips, and a skeleton dropout longer than hands.hold_missing_s must not end it
+        shown = {s: self.hands.tip(s, p.pointing.focus_hold_s) if tips[s] is None and pointing[s] else tips[s]
+                 for s in SIDES}
         for s in SIDES:
-            if tips[s] is not None:
-                points[f"fingertip_{s}"] = tips[s]
-        if tips["left"] is not None and tips["right"] is not None:
-            points["hands_mid"] = 0.5 * (tips["left"] + tips["right"])
+            if shown[s] is not None:
+                points[f"fingertip_{s}"] = shown[s]
+        if shown["left"] is not None and shown["right"] is not None:
+            points["hands_mid"] = 0.5 * (shown["left"] + shown["right"])
             points["fingertip_mid"] = points["hands_mid"].copy()
-        elif tips["left"] is not None or tips["right"] is not None:
-            points["hands_mid"] = (tips["left"] if tips["left"] is not None else tips["right"]).copy()
+        elif shown["left"] is not None or shown["right"] is not None:
+            points["hands_mid"] = (shown["left"] if shown["left"] is not None else shown["right"]).copy()
         values["hands_spread"] = self.spread.update(t, tips["left"], tips["right"])
 
         raised = self.raise_hand.update(state, self.hands)
@@ -139,7 +144,6 @@ class CueDetector:
         flags["hand_hidden"] = hidden["left"] or hidden["right"]
 
         # pointing ---------------------------------------------------------------------
-        pointing = self.pointing.update(state)
         for s in SIDES:
             flags[f"point_{s}"] = pointing[s]
             c = self.pointing.confidence[s]

@@ -28,7 +28,8 @@ pointing:
   ray_margin: 0.03         # a prop grown by this on every side counts as hit (sensor noise on the finger)
   ray_still_speed: 0.15    # the ray's focus moves only while the fingertip is slower than this (m/s): a hand
                            # pulling back out of a point sweeps its ray across the bench
-  focus_hold_s: 1.5        # wrist and fingertip both lost while the point cue stays on: hold the last focus this long
+  focus_hold_s: 1.5        # wrist and fingertip both lost while the point cue stays on: hold the last focus (and
+                           # that fingertip, so the orbit keeps both tips) this long
 
 raise_hand:
   margin: 0.05             # hand tip this far above its shoulder
