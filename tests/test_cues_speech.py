@@ -131,13 +131,26 @@ def test_the_kinds_that_made_false_cues_are_none(clf, name, most):
 def test_abstention_is_chosen_on_the_folds_and_buys_precision(clf):
     """min_confidence is the folds' F0.5 choice, and on the folds it raises cue precision over
     the plain argmax (at a recorded recall cost)."""
+    from stargazer.cues.train_speech import CONFIDENCE_GRID, PRECISION_TARGET
+
     info = clf.info
     assert clf.min_confidence == info["min_confidence"] > 0.5
-    at = info["abstention_family_cv"][f"{clf.min_confidence:g}"]
+    assert clf.thresholds == info["thresholds"]
+    table = info["abstention_family_cv"]
     for c in ("tight", "high"):
+        floor = clf.thresholds.get(c, clf.min_confidence)
+        at = table[f"{floor:g}"]
         assert at[c]["precision"] > info["family_cv_argmax"][c]["precision"]
         assert at[c]["recall"] <= info["family_cv_argmax"][c]["recall"]
         assert at[c]["precision"] == pytest.approx(info["family_cv"][c]["precision"])
+        assert at[c]["recall"] == pytest.approx(info["family_cv"][c]["recall"])
+        # a floor below min_confidence keeps the target precision, and the next one down would not
+        assert floor <= clf.min_confidence
+        if floor < clf.min_confidence:
+            assert at[c]["precision"] >= PRECISION_TARGET
+        lower = [g for g in CONFIDENCE_GRID if g < floor]
+        if lower:
+            assert table[f"{max(lower):g}"][c]["precision"] < PRECISION_TARGET or floor == clf.min_confidence
 
 
 def test_shipped_head_report_matches_the_files(clf):
@@ -148,15 +161,18 @@ def test_shipped_head_report_matches_the_files(clf):
         for c in ("tight", "high"):
             assert clf.info[name][c]["precision"] == pytest.approx(sc[c]["precision"], abs=1e-9), (name, c)
             assert clf.info[name][c]["recall"] == pytest.approx(sc[c]["recall"], abs=1e-9), (name, c)
-    # the honest figure: whole phrasing families held out (tight P 0.949 R 0.798, high 0.982 / 0.894)
+    # the honest figure: whole phrasing families held out (tight P 0.947 R 0.799 at 0.6, high 0.962 / 0.933 at 0.5)
     fcv = clf.info["family_cv"]
     assert min(fcv[c]["precision"] for c in ("tight", "high")) >= 0.94
     assert fcv["tight"]["recall"] >= 0.78 and fcv["high"]["recall"] >= 0.88
     # the mixed model beats the embedding head alone (chosen by the same rule) on the same folds:
     # more recall (0.713 -> 0.798, 0.802 -> 0.894) at no less precision
+    # (both at the shared F0.5 rule's floor; the per-intent floors then trade some of it back)
     emb = clf.info["family_cv_embedding_only"]
+    same_rule = clf.info["abstention_family_cv"][f"{clf.min_confidence:g}"]
     for c in ("tight", "high"):
-        assert fcv[c]["recall"] >= emb[c]["recall"] + 0.05 and fcv[c]["precision"] >= emb[c]["precision"]
+        assert same_rule[c]["recall"] >= emb[c]["recall"] + 0.05 and same_rule[c]["precision"] >= emb[c]["precision"]
+        assert fcv[c]["recall"] >= same_rule[c]["recall"]
 
 
 def test_bench_table_is_readable():

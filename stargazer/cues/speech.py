@@ -266,6 +266,8 @@ class IntentClassifier:
     V: np.ndarray | None = field(default=None, repr=False)     # (3, len(ngrams.vocab))
     c: np.ndarray | None = None                                 # (3,)
     mix: float = 0.0
+    #: per-intent confidence floors that override ``min_confidence`` (e.g. ``{"high": 0.5}``)
+    thresholds: dict = field(default_factory=dict)
 
     @classmethod
     def load(cls, path: str | Path = DEFAULT_HEAD, embedder: Embedder | None = None) -> "IntentClassifier":
@@ -276,6 +278,8 @@ class IntentClassifier:
             if "ngram_vocab" in z:
                 extra = dict(ngrams=CharNgrams([str(g) for g in z["ngram_vocab"]], z["ngram_idf"]),
                              V=z["V"].astype(np.float64), c=z["c"].astype(np.float64), mix=float(z["mix"]))
+            if "thresholds" in z:
+                extra["thresholds"] = {str(k): float(v) for k, v in json.loads(str(z["thresholds"])).items()}
             return cls(z["W"].astype(np.float64), z["b"].astype(np.float64), classes,
                        float(z["min_confidence"]), info, embedder, **extra)
 
@@ -299,7 +303,8 @@ class IntentClassifier:
         with open(path, "wb") as fh:
             np.savez_compressed(fh, W=self.W.astype(np.float32), b=self.b.astype(np.float32),
                                 classes=np.array(self.classes), min_confidence=np.array(self.min_confidence),
-                                info=np.array(json.dumps(self.info, sort_keys=True)), **extra)
+                                info=np.array(json.dumps(self.info, sort_keys=True)),
+                                thresholds=np.array(json.dumps(self.thresholds, sort_keys=True)), **extra)
 
     # ------------------------------------------------------------ inference
     def _embedder(self) -> Embedder:
@@ -330,10 +335,11 @@ class IntentClassifier:
 
     def labels_from_probabilities(self, P: np.ndarray) -> list[str]:
         none = self.classes.index("none")
+        floor = [self.thresholds.get(c, self.min_confidence) for c in self.classes]
         out = []
         for row in P:
             k = int(np.argmax(row))
-            out.append(self.classes[k] if k == none or row[k] >= self.min_confidence else "none")
+            out.append(self.classes[k] if k == none or row[k] >= floor[k] else "none")
         return out
 
     def probabilities(self, text: str) -> dict[str, float]:
