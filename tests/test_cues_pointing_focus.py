@@ -159,3 +159,20 @@ def test_a_fingertip_touching_a_prop_points_at_it_and_one_resting_on_a_base_poin
     tip = np.array([1.42, 0.0, 0.03])  # near the base's far edge: the ray enters its top 17 cm on
     point, name = ray_focus(tip, tip - 0.15 * down, Scene.of([base, cup_low]))
     assert name != "base"
+
+
+def test_a_touching_fingertip_points_into_the_prop_only_once_the_hand_holds_still():
+    box = Prop.on_table("box", "box", (0.20, 0.16, 0.20), (1.18, 0.40), (0.8, 0.6, 0.4, 1))
+    tip = np.array([1.282, 0.363, 0.153])  # 2 mm from the box's face, aimed at its centre
+    still = PointingFocus(Scene.of([box]), smooth_s=0.0)
+    for k in range(10):  # a hand held against the box for 1/3 s
+        p = still.update(k / 30, "right", tip, _aim(tip, box.center))
+    assert still.prop == "box"
+    np.testing.assert_allclose(p, box.center)
+    # a hand leaving a base it worked on, fast, its finger still in the base's margin: not the base
+    base = Prop.on_table("base", "box", (0.26, 0.26, 0.01), (1.32, 0.0), (0.2, 0.6, 0.2, 1))
+    moving = PointingFocus(Scene.of([base]), smooth_s=0.0)
+    for k in range(4):
+        tip = np.array([1.29, 0.0 + 0.012 * k, 0.02])  # 0.36 m/s along the base, 1 cm above it
+        moving.update(k / 30, "right", tip, tip + np.array([0.12, 0.0, 0.10]))
+    assert moving.prop != "base"

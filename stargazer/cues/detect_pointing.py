@@ -41,12 +41,14 @@ def pointing_focus(tip: np.ndarray, wrist: np.ndarray, distance: float) -> np.nd
 
 
 def ray_focus(tip, wrist, scene, distance: float = 0.12, max_range: float = 1.5, margin: float = 0.03,
-              direction=None, prefer: str | None = None):
+              direction=None, prefer: str | None = None, touch: bool = True):
     """What the ray from ``tip`` along ``tip - wrist`` (or ``direction``) meets in ``scene``: ``(point,
     prop)``, the paper's :func:`pointing_focus` and None when it meets nothing (or cannot be told).
 
     ``prefer`` names a prop that counts as hit with twice the margin (the one hit last frame), so
     sensor noise at a prop's edge does not flip the focus between the prop and the table behind it.
+    ``touch``: a fingertip touching a prop may point into it (:meth:`~stargazer.robot.scene.Prop.hit`);
+    False for a hand still moving.
     """
     tip = np.asarray(tip, float)
     d = np.asarray(direction, float) if direction is not None else tip - np.asarray(wrist, float)
@@ -56,10 +58,10 @@ def ray_focus(tip, wrist, scene, distance: float = 0.12, max_range: float = 1.5,
     d = d / n
     if scene is not None:
         if prefer is not None and prefer in scene.props:
-            s = scene.props[prefer].hit(tip, d, 2 * margin)
+            s = scene.props[prefer].hit(tip, d, 2 * margin, touch)
             if s is not None and s <= max_range:
                 return scene.props[prefer].center.copy(), prefer
-        hit = scene.raycast(tip, d, max_range, margin)
+        hit = scene.raycast(tip, d, max_range, margin, touch=touch)
         if hit is not None:
             return hit.point, hit.prop
     return tip + distance * d, None
@@ -100,13 +102,14 @@ class PointingFocus:
         #: the paper's point (``distance`` beyond the tip), updated every frame (the truck follows it)
         self.aim: np.ndarray | None = None
 
-    def _tip_speed(self, t: float, tip) -> float:
+    def _tip_speed(self, t: float, tip) -> float | None:
+        """The fingertip's speed over the last 0.1 s (m/s), None before 0.05 s of it is seen."""
         tr = self._tips
         tr.append((t, np.asarray(tip, float)))
         while len(tr) > 2 and tr[1][0] <= t - 0.1:
             tr.popleft()
         span = tr[-1][0] - tr[0][0]
-        return float(np.linalg.norm(tr[-1][1] - tr[0][1])) / span if span >= 0.05 else 0.0
+        return float(np.linalg.norm(tr[-1][1] - tr[0][1])) / span if span >= 0.05 else None
 
     def update(self, t: float, side: str | None, tip, wrist) -> np.ndarray | None:
         """The focus at ``t`` for the pointing ``side`` (None: nobody points, which resets)."""
@@ -134,7 +137,9 @@ class PointingFocus:
             self.point, self.prop = None, None
             return None
         self.aim = pointing_focus(tip, np.asarray(tip, float) - self.direction, self.distance)
-        moving = self._tip_speed(t, tip) > self.still_speed
+        speed = self._tip_speed(t, tip)
+        moving = speed is not None and speed > self.still_speed
+        resting = speed is not None and not moving  # known to hold still
         if self.mode == "ray" and moving and self._still:
             self._t_point = t  # a moving hand: the last still focus stands
             return self.point
@@ -142,8 +147,10 @@ class PointingFocus:
         if self.mode == "paper":
             point, prop = pointing_focus(tip, np.asarray(tip, float) - self.direction, self.distance), None
         else:
+            # a fingertip against a prop points into it only once the hand holds still: on its way
+            # out of work on a base, it grazes the base
             point, prop = ray_focus(tip, None, self.scene, self.distance, self.max_range, self.margin,
-                                    direction=self.direction, prefer=self.prop)
+                                    direction=self.direction, prefer=self.prop, touch=resting)
         if point is not None and self.point is not None and self._still and prop != self.prop:
             if self._cand is None or self._cand[0] != prop:
                 self._cand = (prop, t)

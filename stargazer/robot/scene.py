@@ -53,20 +53,22 @@ class Prop:
         return float({"box": lambda: self.size[2], "cylinder": lambda: self.size[1],
                       "sphere": lambda: self.size[0]}[self.shape]())
 
-    def hit(self, origin: np.ndarray, direction: np.ndarray, margin: float = 0.0) -> float | None:
+    def hit(self, origin: np.ndarray, direction: np.ndarray, margin: float = 0.0, touch: bool = True) -> float | None:
         """Ray parameter ``s > 0`` where ``origin + s * direction`` (unit) first meets the prop
         grown by ``margin`` on every side; None when it misses.
 
         A ray that starts within ``margin`` of the prop's surface (a fingertip touching it, a few
         mm in or out with sensor noise) hits when it goes into the prop across the face it touches,
         at least :data:`TOUCH_INCIDENCE` steep; one that starts deeper inside, or runs along the
-        face (a finger resting on a base and pointing past it), misses."""
+        face (a finger resting on a base and pointing past it), misses.  ``touch=False`` (a hand
+        still on its way, not resting against the prop) misses whenever the ray starts within the
+        margin."""
         s = self._entry(origin, direction, margin)
         if s is None:
             return None
         if s > 1e-9:
             return s
-        if margin <= 0:
+        if margin <= 0 or not touch:
             return None
         d = np.asarray(direction, float)
         back = np.asarray(origin, float) - margin * d  # where the finger came from
@@ -229,9 +231,11 @@ class Scene:
     def of(cls, props) -> "Scene":
         return cls({p.name: p for p in props})
 
-    def raycast(self, origin, direction, max_range: float = 2.0, margin: float = 0.0) -> RayHit | None:
+    def raycast(self, origin, direction, max_range: float = 2.0, margin: float = 0.0,
+                touch: bool = True) -> RayHit | None:
         """The nearest prop (grown by ``margin``) or table-top point along the ray within
-        ``max_range``; None when the ray meets neither (it points into the air or off the bench)."""
+        ``max_range``; None when the ray meets neither (it points into the air or off the bench).
+        ``touch``: see :meth:`Prop.hit`."""
         o = np.asarray(origin, float)
         d = np.asarray(direction, float)
         n = float(np.linalg.norm(d))
@@ -240,7 +244,7 @@ class Scene:
         d = d / n
         best: RayHit | None = None
         for p in self.props.values():
-            s = p.hit(o, d, margin)
+            s = p.hit(o, d, margin, touch)
             if s is not None and s <= max_range and (best is None or s < best.distance):
                 best = RayHit(p.center.copy(), p.name, float(s))
         top = float(self.table.center[2])
