@@ -31,9 +31,11 @@ def _shots(records):
 def test_end_to_end_take_writes_every_output(tmp_path):
     out = tmp_path / "take"
     fps = 5.0
-    code = main(["run", "--scenario", "smoke", "--duration", "10", "--out", str(out), "--fps", str(fps),
-                 "--size", "320x180", "--quiet"])
-    assert code == 0
+    # in a process of its own, so its peak_rss_mb is the take's, not this pytest worker's lifetime peak
+    proc = subprocess.run([sys.executable, "-m", "stargazer", "run", "--scenario", "smoke", "--duration", "10",
+                           "--out", str(out), "--fps", str(fps), "--size", "320x180", "--quiet"],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
     for name in ("session.mcap", "metrics.json", "video.mp4", "video_overlay.mp4", "timeline.png"):
         assert (out / name).stat().st_size > 1000, name
 
