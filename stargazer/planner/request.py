@@ -58,6 +58,11 @@ def fov_at(zoom: float) -> float:
     return 2.0 * math.atan(math.tan(math.radians(BASE_FOV_DEG) / 2.0) / max(zoom, 1e-6))
 
 
+def fov_deg(zoom: float) -> float:
+    """:func:`fov_at` in degrees, as renderers take it: ``backend.render(fov_deg=fov_deg(2.0))``."""
+    return math.degrees(fov_at(zoom))
+
+
 @dataclass(frozen=True)
 class Sphere:
     center: np.ndarray

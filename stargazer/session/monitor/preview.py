@@ -124,12 +124,12 @@ class Preview:
             from ...robot.pybullet_backend import PyBulletBackend
 
             self._backend = PyBulletBackend(render_size=self.size)
-        from ...planner.request import fov_at
+        from ...planner.request import fov_deg
 
         self._backend.start(q)
         if state is not None:
             self._backend.set_instructor(state)
-        fov = math.degrees(fov_at(self._eased_zoom()))
+        fov = fov_deg(self._eased_zoom())
         return self._backend.render(fov_deg=fov, width=self.size[0], height=self.size[1])
 
     def _camera_picture(self) -> np.ndarray | None:

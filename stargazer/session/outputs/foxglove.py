@@ -434,7 +434,7 @@ class FoxgloveScene:
     @_guarded
     def plan(self, t: float, request, result, q, keepout=None) -> None:
         """A planner tick: keep-out spheres, the frustum at the zoom, the subject and its framing target, the horizon."""
-        from ...planner.request import fov_at
+        from ...planner.request import fov_at, fov_deg
 
         life = 0.5
         up = self._update()
@@ -472,7 +472,7 @@ class FoxgloveScene:
         corners = [(sx * tx * depth, sy * ty * depth, depth) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
         self._lines(fr, "LINE_LIST", [(0, 0, 0), *corners], 0.004, (0.3, 0.7, 1.0, 1.0),
                     [0, 1, 0, 2, 0, 3, 0, 4, 1, 2, 2, 3, 3, 4, 4, 1])
-        self._text(fr, (0.0, -ty * depth - 0.03, depth), f"zoom {zoom:.2f}x, fov {math.degrees(fov_at(zoom)):.0f} deg",
+        self._text(fr, (0.0, -ty * depth - 0.03, depth), f"zoom {zoom:.2f}x, fov {fov_deg(zoom):.0f} deg",
                    10.0, (0.6, 0.85, 1.0, 1.0))
         self.log.write_protobuf("/scene/camera", up, t)
 

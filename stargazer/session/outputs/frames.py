@@ -20,13 +20,8 @@ from typing import Callable
 
 import numpy as np
 
+from ...planner.request import fov_deg
 from ..monitor.preview import ease_zoom
-
-
-def fov_deg(zoom: float) -> float:
-    from ...planner.request import fov_at
-
-    return math.degrees(fov_at(zoom))
 
 
 class Frames:
