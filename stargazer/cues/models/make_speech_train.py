@@ -302,23 +302,83 @@ def main(out_path: str) -> None:
             return " ".join(w[:i + 1] + w[i:])
         return s
 
-    rows = []
-    for label, fams in F.items():
-        for name, templates in fams:
-            for t in templates:
-                if "{o}" in t:
-                    objs = rng.sample(ALL, 3)
-                elif "{t}" in t:
-                    objs = rng.sample(TASK, 3)
-                else:
-                    objs = [None, None] if label != "none" else [None]
-                for o in objs:
-                    s = t.format(o=o, t=o) if o else t
-                    s = rng.choice(PRE) + s + rng.choice(SUF)
-                    s = register(s)
-                    s = s[0].upper() + s[1:] if rng.random() < 0.6 else s.lower()
-                    rows.append((label, name, s))
+    def expand(families):
+        """Sentences of ``families``: each template with 3 objects (or 2 / 1 without), prefix, suffix, register."""
+        out = []
+        for label, fams in families.items():
+            for name, templates in fams:
+                for t in templates:
+                    if "{o}" in t:
+                        objs = rng.sample(ALL, 3)
+                    elif "{t}" in t:
+                        objs = rng.sample(TASK, 3)
+                    else:
+                        objs = [None, None] if label != "none" else [None]
+                    for o in objs:
+                        s = t.format(o=o, t=o) if o else t
+                        s = rng.choice(PRE) + s + rng.choice(SUF)
+                        s = register(s)
+                        s = s[0].upper() + s[1:] if rng.random() < 0.6 else s.lower()
+                        out.append((label, name, s))
+        return out
+
+    rows = expand(F)
+
+    # ---------------- round 6 (issue #11, family-grouped CV): more families in the style of real
+    # instructors for the concepts the folds still missed (tight: closer / tight / detail / frame
+    # filling / close range said in other words; high: overhead, above, top-down, looking down said
+    # in other words) and more hard negatives of the kinds the issue names (greetings, "close" in
+    # other senses, "look" / "see" / "focus" / "detail" without a request, back to normal, "from the
+    # top" as "again").  Generated after the earlier rounds with the same generator, so the
+    # sentences of rounds 1-5 are unchanged; written from the fold errors, not from any test file.
+    F = {"tight": [], "high": [], "none": []}
+    fam("tight", "closer-please", "closer please", "a bit closer on {o}", "come closer to {o}", "even closer, yeah", "can we get closer to {o}")
+    fam("tight", "in-tight", "in tight on {o}", "nice and tight on my hands", "get tight on {o}", "tight on the work please")
+    fam("tight", "zoom-polite", "could you zoom in on {o} for me", "would you mind zooming in", "can we have a zoom on {o}", "I'd like a zoom on {o}")
+    fam("tight", "eye-next-to", "bring your eyes closer to {o}", "put your eye right next to {o}", "as if your eye were right at {o}", "imagine your face right next to {o}")
+    fam("tight", "frame-fill2", "let {o} take up the whole picture", "make {o} fill the screen", "I want {o} big in the frame", "the whole frame should be {o}")
+    fam("tight", "close-range2", "at close range {o} looks different", "from close range you can see {o}", "let's see {o} at close range", "a close range view of {o}")
+    fam("tight", "magnify2", "enlarge {o} on the screen", "make it bigger so you can see it", "magnify the picture of {o}", "a magnified shot of my hands")
+    fam("tight", "miss-detail", "you'll miss the detail unless we go closer", "without getting closer you won't see {o}", "it's too small to see from here, get nearer", "from far away {o} is invisible, let's go in")
+    fam("tight", "scrutinise", "scrutinise {o} carefully", "look at {o} under close scrutiny", "examine {o} really closely", "let's look at {o} in fine detail")
+    fam("tight", "watch-fingers", "watch my fingers closely as I tie {o}", "keep watching closely how my thumb moves", "follow closely how I wrap {o}", "look closely at my hands now")
+    fam("tight", "camera-nearer", "get the camera nearer to {o}", "the camera should be nearer my hands", "camera nearer please", "bring the shot nearer to {o}")
+    fam("tight", "detail-ask", "can we see the detail on {o}", "show the fine detail of {o}", "I need you to see the detail here", "let's get the details of {o} on screen")
+    fam("high", "overhead2", "from overhead you can see {o}", "an overhead look at the bench", "shoot {o} from overhead", "overhead on the work please")
+    fam("high", "above-ask", "can we see it from above", "show me {o} from above", "I'd like to see the layout from above", "above view please")
+    fam("high", "look-down-ask", "let's look down at the work", "look down at {o} from up high", "from high up, look down on the bench", "a look down onto the table")
+    fam("high", "flat-lay2", "lay everything out and shoot it from above", "a flat lay shot of {o} from the top", "the parts laid out, seen from overhead", "flat lay from above please")
+    fam("high", "camera-overhead", "put the camera overhead", "camera over the table pointing down", "move the camera above {o} and look down", "mount the view right above the bench")
+    fam("high", "top-down2", "top-down on my hands", "give me top-down on {o}", "top-down shot please", "let's go top-down on the layout")
+    fam("high", "birds-eye2", "bird's eye on {o}", "a bird's-eye shot of the table", "bird's eye please", "like a bird above the bench")
+    fam("high", "vantage", "from a high vantage point you see {o}", "a high vantage point on the table", "get a higher vantage point looking down", "from high above, {o} makes sense")
+    fam("none", "greeting6", "hi and welcome back to the channel", "hey guys, welcome back", "hi, thanks for joining me today",
+        "good morning everyone, today we {t}", "welcome back, in this one we {t}")
+    fam("none", "close-sense6", "close the zip and turn it inside out", "close the jar before you shake it", "close up the last gap with clay",
+        "close the hinge slowly", "close the loop with a knot")
+    fam("none", "close-near6", "keep the glue close at hand", "the shop is close to my house", "sit close to the light",
+        "the wires run close to {o}", "the measurements are close enough")
+    fam("none", "look-no-ask6", "let's look at why this works", "look, that's the whole trick", "you look at the pattern and pick a colour",
+        "I'll look for a smaller screw", "looks like {o} needs more glue")
+    fam("none", "back-normal6", "back to the normal shot please", "let's go back to how it was", "normal view again please",
+        "you can go back out now", "back to the usual angle", "okay that's enough zoom, go back")
+    fam("none", "detail-mention6", "I'll go into more detail in the next video", "there's a detailed guide in the description",
+        "the detail work comes later", "details about {o} are in the notes")
+    fam("none", "from-above6", "the instructions came from above", "water drips from above so cover {o}", "the heat comes from above in this oven",
+        "the pressure from above holds it")
+    fam("none", "overhead-motion6", "swing the rope overhead", "raise your arms overhead and stretch", "lift {o} overhead", "throw the cloth overhead")
+    fam("none", "from-the-top6", "from the top, let's try it again", "go over it once more from the top", "start at the top of the pattern",
+        "the top row comes first", "let's run it from the top")
+    fam("none", "high-sense6", "aim high with your first project", "the shelf is too high for me", "hold {o} high so it drips off",
+        "prices are high this year")
+    fam("none", "see-narration6", "you see how it bends", "see how the clay rises", "and you see it's already dry", "notice how the glue spreads over {o}")
+    fam("none", "focus-other6", "focus on keeping the speed steady", "the focus today is on {o}", "I want you to focus on your breathing",
+        "stay focused on the pattern")
+    fam("none", "study-other6", "studies show this glue lasts longer", "I studied pottery in college", "study the manual before you start")
+    rows += expand(F)
+
     # never train on a sentence of the test files (compared without case and punctuation)
+
     import os, re
     norm = lambda t: " ".join(re.sub(r"[^\w'\- ]+", " ", t.lower()).split())
     here = os.path.dirname(os.path.abspath(__file__))
