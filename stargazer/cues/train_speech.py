@@ -59,6 +59,14 @@ regression on character n-grams of each word (:class:`~stargazer.cues.speech.Cha
 whose probabilities are mixed with the embedding head's (``mix``, chosen on the folds; 0 keeps
 the embedding head alone).
 
+Round 6 (issue #11) added 33 families (1937 sentences, 221 families) in the style of real
+instructors: tight and high said in other words than any earlier family ("closer please", "in
+tight on ...", "make ... fill the screen", "at close range", "bird's eye on ...", "top-down on my
+hands", "from a high vantage point"), and hard negatives of the kinds the issue names (greetings,
+"close" for shutting and for nearness, "look" / "see" / "focus" / "detail" / "study" without a
+request, back to normal, "from the top" meaning "again").  Chosen from the family-CV errors of
+round 5 (printed per family), never from a test file; the model and the rules are round 5's.
+
 Abstention.  A false zoom is worse than a missed one: below ``min_confidence`` the answer is
 none.  Per intent the floor is then lowered (``thresholds``) while that intent's family-CV
 precision stays >= ``PRECISION_TARGET`` (0.95): high keeps more recall at 0.5.  The L2 strengths, ``mix`` and ``min_confidence`` are chosen on the family-grouped folds only, to
