@@ -66,6 +66,10 @@ hands", "from a high vantage point"), and hard negatives of the kinds the issue 
 "close" for shutting and for nearness, "look" / "see" / "focus" / "detail" / "study" without a
 request, back to normal, "from the top" meaning "again").  Chosen from the family-CV errors of
 round 5 (printed per family), never from a test file; the model and the rules are round 5's.
+Tried on the same folds and not kept: max pooling of layers 6, 4, 2 beside the means (round-5
+data: tight P 0.944 R 0.791 against 0.947 / 0.799), and an MLP head (1152 -> 64 -> 3, dropout
+0.2) in place of the embedding head's logistic regression (round-6 data: tight 0.949 / 0.805 at
+its floor 0.65, where the logistic regression has 0.957 / 0.785; no better trade).
 
 Abstention.  A false zoom is worse than a missed one: below ``min_confidence`` the answer is
 none.  Per intent the floor is then lowered (``thresholds``) while that intent's family-CV
