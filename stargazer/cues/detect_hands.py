@@ -10,6 +10,10 @@ wrist, it never borrows the right one.  A lost joint keeps its last position for
 
     spread = HandSpread(window_s=5, lo=0.10, hi=0.25, default=0.15)
     spread.update(t, hands.tip("left"), hands.tip("right"))   # -> metres
+
+    est = HandEstimate(Webcam.default())      # skeleton tip + the gesture webcam's landmarks
+    est.update(state)
+    est.tip("left")            # fused, Kalman-filtered left hand tip, or None
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ from collections import deque
 
 import numpy as np
 
-from .filters import Debounce, FrameHysteresis, MinOn
+from .filters import Debounce, FrameHysteresis, MinOn, PointKalman
 from .state import SIDES, InstructorState
 
 
@@ -73,6 +77,85 @@ class HandTracker:
         """(time, position) of the latest tip (or wrist) ever seen."""
         recs = [self._last[k] for k in (f"hand_tip_{side}", f"wrist_{side}") if k in self._last]
         return max(recs, key=lambda r: r[0]) if recs else None
+
+
+#: landmark indices of the four fingertips (MediaPipe order); the skeleton's hand tip is one of them
+_FINGERTIPS = (8, 12, 16, 20)
+
+
+class HandEstimate:
+    """Each hand tip from the skeleton *and* the gesture webcam's hand landmarks, filtered.
+
+    The skeleton places a hand tip in 3-D with about ``joint_sigma`` of noise on every axis.  The
+    webcam's 21 landmarks per hand are far finer across its line of sight (``landmark_px`` of
+    pixel noise is ``landmark_px * depth / focal`` metres) but say nothing about depth.  So the
+    tip is measured on the ray through the fingertip landmark nearest the skeleton's tip, at the
+    skeleton's depth along it: precise across the ray, the skeleton's noise along it.  A ray
+    farther than ``gate`` from the skeleton's tip (another hand, a missed finger, a camera
+    that is not where ``camera`` says) is not used, and the skeleton alone is measured.  A
+    :class:`~stargazer.cues.filters.PointKalman` (constant velocity, ``accel``) then weighs each
+    measurement by its own noise; ``accel = 0`` turns the filter off.
+
+    ``camera`` is a pinhole with ``position``, ``rotation`` (camera-to-world, OpenCV axes) and
+    ``hfov_deg`` (:class:`stargazer.sim.hand.Webcam`); the focal length comes from each frame's
+    ``image_size``.  ``camera=None``: the skeleton alone (filtered)::
+
+        est = HandEstimate(Webcam.default(), joint_sigma=0.006, landmark_px=1.2)
+        est.update(state)
+        est.tip("right"), est.fused["right"]     # the estimate; whether this frame used the webcam
+    """
+
+    def __init__(self, camera=None, joint_sigma: float = 0.006, landmark_px: float = 1.2, gate: float = 0.03,
+                 accel: float = 3.0):
+        self.camera = camera
+        self.joint_sigma, self.landmark_px, self.gate, self.accel = joint_sigma, landmark_px, gate, accel
+        self.filters = {s: PointKalman(max(accel, 1e-9)) for s in SIDES}
+        self._tip: dict[str, np.ndarray | None] = {s: None for s in SIDES}
+        #: side -> True when the latest frame's tip was measured on a landmark ray
+        self.fused = {s: False for s in SIDES}
+
+    def update(self, state: InstructorState) -> None:
+        for side in SIDES:
+            self.fused[side] = False
+            tip = finite_joint(state, f"hand_tip_{side}")
+            if tip is None:
+                continue
+            z, axis, across = tip, None, None
+            ray = self._ray(state, side, tip)
+            if ray is not None:
+                z, axis, across = ray
+                self.fused[side] = True
+            if self.accel <= 0:
+                self._tip[side] = z
+                continue
+            self._tip[side] = self.filters[side].update(state.t, z, self.joint_sigma, axis, across)
+
+    def tip(self, side: str) -> np.ndarray | None:
+        """The latest estimate of that hand's tip (held through frames without one)."""
+        v = self._tip[side]
+        return None if v is None else v.copy()
+
+    def _ray(self, state: InstructorState, side: str, tip: np.ndarray):
+        cam = self.camera
+        lm = state.landmarks.get(side)
+        if cam is None or lm is None:
+            return None
+        lm = np.asarray(lm, float)
+        if lm.shape != (21, 2) or not np.isfinite(lm[list(_FINGERTIPS)]).all():
+            return None
+        w, h = state.image_size
+        f = w / 2.0 / np.tan(np.radians(cam.hfov_deg) / 2.0)
+        c = np.asarray(cam.position, float)
+        rays = np.column_stack([(lm[list(_FINGERTIPS), 0] - w / 2.0) / f, (lm[list(_FINGERTIPS), 1] - h / 2.0) / f,
+                                np.ones(len(_FINGERTIPS))]) @ np.asarray(cam.rotation, float).T
+        rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+        depth = rays @ (tip - c)
+        feet = c + rays * depth[:, None]
+        miss = np.linalg.norm(feet - tip, axis=1)
+        k = int(np.argmin(miss))
+        if miss[k] > self.gate or depth[k] <= 0:
+            return None
+        return feet[k], rays[k], self.landmark_px * float(depth[k]) / f
 
 
 class HandSpread:

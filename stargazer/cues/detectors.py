@@ -26,7 +26,7 @@ import numpy as np
 
 from .cueset import Cues
 from .detect_body import Facing, Torso
-from .detect_hands import HandSpread, HandTracker, HiddenHand, RaiseHand, finite_joint
+from .detect_hands import HandEstimate, HandSpread, HandTracker, HiddenHand, RaiseHand, finite_joint
 from .detect_pointing import Pointing, PointingFocus, Sweep
 from .detect_speech import SpeechIntents
 from .params import DetectorParams
@@ -48,6 +48,9 @@ class CueDetector:
                                    p.pointing.ray_margin, p.pointing.focus_hold_s,
                                    still_speed=p.pointing.ray_still_speed)
         self.hands = HandTracker(p.hands.hold_missing_s)
+        self.estimate = HandEstimate(_landmark_camera(p) if p.hands.landmarks == "fuse" else None,
+                                     p.hands.joint_sigma, p.hands.landmark_px, p.hands.landmark_gate,
+                                     p.hands.tip_accel)
         self.spread = HandSpread(p.hands.window_s, p.hands.spread_min, p.hands.spread_max, p.hands.spread_default)
         self.torso = Torso(p.torso.time_constant_s, p.torso.min_shoulder_width)
         self.pointing = Pointing(pointing_classifier, p.pointing.threshold, p.pointing.release_threshold,
@@ -79,6 +82,7 @@ class CueDetector:
         self._t = float(t)
         p = self.params
         self.hands.update(state)
+        self.estimate.update(state)
         flags: dict[str, bool] = {}
         points: dict[str, np.ndarray] = {}
         values: dict = {}
@@ -120,10 +124,12 @@ class CueDetector:
         pointing = self.pointing.update(state)  # (from the webcam's landmarks, not the skeleton)
         tips = {s: self.hands.tip(s) for s in SIDES}
         wrists = {s: self.hands.wrist(s) for s in SIDES}
-        # a pointing hand's tip is held while its point cue stays on, as the focus is: the orbit
-        # frames both tips, and a skeleton dropout longer than hands.hold_missing_s must not end it
-        shown = {s: self.hands.tip(s, p.pointing.focus_hold_s) if tips[s] is None and pointing[s] else tips[s]
-                 for s in SIDES}
+        # the framed tips are the fused, filtered estimate while the skeleton has the hand (a raw
+        # tip otherwise); a pointing hand's tip is held while its point cue stays on, as the focus
+        # is: the orbit frames both tips, and a dropout longer than hands.hold_missing_s must not end it
+        est = {s: self.estimate.tip(s) if tips[s] is not None else None for s in SIDES}
+        shown = {s: est[s] if est[s] is not None else
+                 (self.hands.tip(s, p.pointing.focus_hold_s) if pointing[s] else None) for s in SIDES}
         for s in SIDES:
             if shown[s] is not None:
                 points[f"fingertip_{s}"] = shown[s]
@@ -184,3 +190,12 @@ class CueDetector:
 
         self.cues = Cues(t=float(t), flags=flags, points=points, values=values)
         return self.cues
+
+
+def _landmark_camera(p: DetectorParams):
+    """The gesture webcam of ``landmark_camera`` as a pinhole (its image size comes with each frame)."""
+    from ..sim.hand import Webcam
+
+    c = p.landmark_camera
+    return Webcam(position=tuple(c.position), look_at=tuple(c.look_at), down_hint=tuple(c.down),
+                  hfov_deg=float(c.hfov_deg))

@@ -12,6 +12,11 @@
     s = MinOn(0.3)                                   # once on, stay on >= 0.3 s
     s.update(t, cond)
 
+    k = PointKalman(accel=3.0)                       # a 3-D point at constant velocity
+    k.update(t, z, sigma=0.006)                      # isotropic measurement noise (m)
+    k.update(t, z, sigma=0.006, axis=d, sigma_across=0.0015)  # 6 mm along d, 1.5 mm across it
+    k.position, k.velocity
+
 ``PrototypeBinaryFilter`` is the authors' exponential filter, kept as the benchmark baseline.
 """
 
@@ -110,6 +115,67 @@ class DirectionSmoother:
             self.value = w / n if n > 1e-9 else v / np.linalg.norm(v)
         self._t = t
         return self.value
+
+
+class PointKalman:
+    """Constant-velocity Kalman filter of a 3-D point whose measurements have their own noise.
+
+    ``accel`` is the white-acceleration spectral density (m/s^2 per sqrt(Hz)) the point may
+    carry; each :meth:`update` gives the measurement's standard deviation, isotropic
+    (``sigma``) or, with ``axis``, ``sigma`` along that unit vector and ``sigma_across`` across
+    it (a camera ray: precise across, poor in depth).  A gap longer than ``reset_s`` (or the
+    first measurement) restarts the filter at the measurement, at rest::
+
+        k = PointKalman(accel=3.0)
+        for t, z in samples:
+            k.update(t, z, sigma=0.006)
+        k.position                                # filtered point (m), None before any sample
+    """
+
+    def __init__(self, accel: float, reset_s: float = 0.5, initial_speed: float = 0.3):
+        self.accel, self.reset_s, self.initial_speed = float(accel), float(reset_s), float(initial_speed)
+        self.t: float | None = None
+        self.x = np.zeros(6)
+        self.P = np.eye(6)
+
+    @property
+    def position(self) -> np.ndarray | None:
+        return None if self.t is None else self.x[:3].copy()
+
+    @property
+    def velocity(self) -> np.ndarray | None:
+        return None if self.t is None else self.x[3:].copy()
+
+    def reset(self) -> None:
+        self.t = None
+
+    def update(self, t: float, z, sigma: float, axis=None, sigma_across: float | None = None) -> np.ndarray:
+        """Fold in measurement ``z`` taken at ``t``; returns the filtered position."""
+        z = np.asarray(z, float)
+        R = np.eye(3) * sigma ** 2
+        if axis is not None and sigma_across is not None:
+            d = np.asarray(axis, float)
+            R = sigma_across ** 2 * np.eye(3) + (sigma ** 2 - sigma_across ** 2) * np.outer(d, d)
+        if self.t is None or t - self.t > self.reset_s or t < self.t:
+            self.t = float(t)
+            self.x = np.r_[z, np.zeros(3)]
+            self.P = np.zeros((6, 6))
+            self.P[:3, :3] = R
+            self.P[3:, 3:] = np.eye(3) * self.initial_speed ** 2
+            return self.x[:3].copy()
+        dt = float(t - self.t)
+        self.t = float(t)
+        F = np.eye(6)
+        F[:3, 3:] = dt * np.eye(3)
+        q = self.accel ** 2 * np.array([[dt ** 3 / 3, dt ** 2 / 2], [dt ** 2 / 2, dt]])
+        Q = np.kron(q, np.eye(3))
+        self.x = F @ self.x
+        self.P = F @ self.P @ F.T + Q
+        S = self.P[:3, :3] + R
+        K = self.P[:, :3] @ np.linalg.inv(S)
+        self.x = self.x + K @ (z - self.x[:3])
+        self.P = self.P - K @ self.P[:3, :]
+        return self.x[:3].copy()
 
 
 class PrototypeBinaryFilter:

@@ -28,9 +28,10 @@ _INTS = {("pointing", "on_frames"), ("pointing", "off_frames"), ("raise_hand", "
 _FRACTIONS = {("pointing", "threshold"), ("pointing", "release_threshold"), ("sweep", "min_straightness"),
               ("sweep", "confirm_fraction")}
 #: keys that are [x, y, z]
-_POINTS = {("facing", "camera")}
+_POINTS = {("facing", "camera"), ("landmark_camera", "position"), ("landmark_camera", "look_at"),
+           ("landmark_camera", "down")}
 #: keys whose values are one of a few words
-_CHOICES = {("pointing", "focus"): ("ray", "paper")}
+_CHOICES = {("pointing", "focus"): ("ray", "paper"), ("hands", "landmarks"): ("fuse", "off")}
 #: keys that may be negative
 _SIGNED = {("raise_hand", "margin"), ("raise_hand", "release_margin")}
 
