@@ -94,7 +94,8 @@ class HandEstimate:
     farther than ``gate`` from the skeleton's tip (another hand, a missed finger, a camera
     that is not where ``camera`` says) is not used, and the skeleton alone is measured.  A
     :class:`~stargazer.cues.filters.PointKalman` (constant velocity, ``accel``) then weighs each
-    measurement by its own noise; ``accel = 0`` turns the filter off.
+    measurement by its own noise; ``accel = 0`` turns the filter off.  ``lead`` (s) carries the
+    filter's velocity that far ahead (the sensing latency: a frame is stamped on arrival).
 
     ``camera`` is a pinhole with ``position``, ``rotation`` (camera-to-world, OpenCV axes) and
     ``hfov_deg`` (:class:`stargazer.sim.hand.Webcam`); the focal length comes from each frame's
@@ -106,9 +107,10 @@ class HandEstimate:
     """
 
     def __init__(self, camera=None, joint_sigma: float = 0.006, landmark_px: float = 1.2, gate: float = 0.03,
-                 accel: float = 3.0):
+                 accel: float = 3.0, lead: float = 0.0):
         self.camera = camera
         self.joint_sigma, self.landmark_px, self.gate, self.accel = joint_sigma, landmark_px, gate, accel
+        self.lead = lead
         self.filters = {s: PointKalman(max(accel, 1e-9)) for s in SIDES}
         self._tip: dict[str, np.ndarray | None] = {s: None for s in SIDES}
         #: side -> True when the latest frame's tip was measured on a landmark ray
@@ -128,7 +130,8 @@ class HandEstimate:
             if self.accel <= 0:
                 self._tip[side] = z
                 continue
-            self._tip[side] = self.filters[side].update(state.t, z, self.joint_sigma, axis, across)
+            k = self.filters[side]
+            self._tip[side] = k.update(state.t, z, self.joint_sigma, axis, across) + self.lead * k.velocity
 
     def tip(self, side: str) -> np.ndarray | None:
         """The latest estimate of that hand's tip (held through frames without one)."""

@@ -50,7 +50,7 @@ class CueDetector:
         self.hands = HandTracker(p.hands.hold_missing_s)
         self.estimate = HandEstimate(_landmark_camera(p) if p.hands.landmarks == "fuse" else None,
                                      p.hands.joint_sigma, p.hands.landmark_px, p.hands.landmark_gate,
-                                     p.hands.tip_accel)
+                                     p.hands.tip_accel, p.hands.tip_lead_s)
         self.spread = HandSpread(p.hands.window_s, p.hands.spread_min, p.hands.spread_max, p.hands.spread_default)
         self.torso = Torso(p.torso.time_constant_s, p.torso.min_shoulder_width)
         self.pointing = Pointing(pointing_classifier, p.pointing.threshold, p.pointing.release_threshold,

@@ -14,6 +14,7 @@ hands:
   landmark_px: 1.2         # landmark noise (px): the tip's noise across the ray, scaled by depth / focal
   landmark_gate: 0.03      # a fingertip ray farther than this from the skeleton's tip is not used (m)
   tip_accel: 3.0           # Kalman filter of each tip (constant velocity, white acceleration m/s^2/sqrt(Hz)); 0 = off
+  tip_lead_s: 0.0          # carry the filter's velocity this far ahead (s; the sensing latency)
 
 landmark_camera:           # the gesture webcam the hand landmarks come from (the bundled set-up's, as simulated)
   position: [1.25, 0.0, 1.25]
