@@ -16,7 +16,9 @@ hands:
   tip_accel: 3.0           # Kalman filter of each tip (constant velocity, white acceleration m/s^2/sqrt(Hz)); 0 = off
   tip_lead_s: 0.0          # carry the filter's velocity this far ahead (s; the sensing latency)
 
-landmark_camera:           # the gesture webcam the hand landmarks come from (the bundled set-up's, as simulated)
+landmark_camera:           # the gesture webcam the hand landmarks come from: the bundled set-up's, as simulated; with
+                           # another webcam set its pose here (or hands.landmarks: off): rays that miss the skeleton's
+                           # tips by more than hands.landmark_gate are not used, but a small pose error biases the tips
   position: [1.25, 0.0, 1.25]
   look_at: [1.3, 0.0, 0.0]
   down: [1.0, 0.0, 0.0]    # world direction that appears down in its image
