@@ -15,6 +15,7 @@ from stargazer.sim.sensor import SensorModel
 WORK = ("props: {a: [1.35, -0.12, 0.03], b: [1.3, 0.15, 0.03]}\ntimeline:\n"
         "  - do: work\n    region: a\n    duration: 4\n    pose: grasp\n"
         "  - do: work\n    region: b\n    duration: 4\n    pose: pinch\n")
+FUSE = {"hands": {"landmarks": "fuse", "tip_accel": 3.0}}
 
 
 def test_point_kalman_weighs_each_axis_by_its_noise():
@@ -43,7 +44,7 @@ def test_point_kalman_follows_a_moving_point():
     assert abs(k.position[0] - 0.2 * 59 / 30) < 0.002 and abs(k.velocity[0] - 0.2) < 0.02
 
 
-def _tips(tmp_path, params, camera_ok=True):
+def _tips(tmp_path, params):
     p = tmp_path / "s.yaml"
     p.write_text(WORK)
     sc = Scenario.load(p)
@@ -61,17 +62,17 @@ def _tips(tmp_path, params, camera_ok=True):
 
 
 def test_fusing_the_landmarks_halves_the_skeleton_tip_error(tmp_path):
-    raw, _ = _tips(tmp_path, {"hands": {"landmarks": "off", "tip_accel": 0.0}})
-    fused, used = _tips(tmp_path, {"hands": {"tip_accel": 0.0}})
-    shipped, _ = _tips(tmp_path, None)
+    raw, _ = _tips(tmp_path, None)                     # the shipped default: the skeleton alone
+    fused, used = _tips(tmp_path, {"hands": {"landmarks": "fuse"}})
+    filtered, _ = _tips(tmp_path, FUSE)
     assert used.mean() > 0.8              # most frames measured on a webcam ray
     assert np.median(fused) < 0.75 * np.median(raw)
-    assert np.median(shipped) < 0.6 * np.median(raw)
+    assert np.median(filtered) < 0.6 * np.median(raw)
 
 
 def test_a_webcam_turned_from_what_the_parameters_say_is_not_used(tmp_path):
-    off, used = _tips(tmp_path, {"hands": {"tip_accel": 0.0}, "landmark_camera": {"down": [-1.0, 0.0, 0.0]}})
-    raw, _ = _tips(tmp_path, {"hands": {"landmarks": "off", "tip_accel": 0.0}})
+    off, used = _tips(tmp_path, {"hands": {"landmarks": "fuse"}, "landmark_camera": {"down": [-1.0, 0.0, 0.0]}})
+    raw, _ = _tips(tmp_path, None)
     assert used.mean() < 0.05            # its rays miss the skeleton's tips: the gate drops them
     assert np.median(off) < 1.1 * np.median(raw)
 

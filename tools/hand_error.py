@@ -9,8 +9,9 @@ front 25 deg down (what a framing error sees), p50 / p95.  Each setting runs on 
     python tools/hand_error.py lego --seconds 60
     python tools/hand_error.py lego,clay --set hands.landmarks=off --set hands.tip_accel=0
 
-Without ``--set`` it prints the shipped detectors beside the skeleton alone (the baseline,
-``hands.landmarks=off hands.tip_accel=0``) and the fusion without the filter.  ``oracle``
+Without ``--set`` it prints the skeleton alone (the shipped default and the baseline,
+``hands.landmarks=off hands.tip_accel=0``) beside the fusion without the filter
+(``hands.landmarks=fuse``) and with it (``hands.landmarks=fuse hands.tip_accel=3``).  ``oracle``
 rows show the same figures for the true tips at capture time (latency only, no noise).
 """
 
@@ -93,8 +94,9 @@ def main(argv=None) -> int:
                     help="a detector setting to compare (repeatable); default: shipped vs skeleton alone")
     ap.add_argument("--no-oracle", action="store_true")
     a = ap.parse_args(argv)
-    labels = ["skeleton alone (baseline)", "fused, no filter", "shipped (fused + Kalman)"] + a.set
-    settings = [BASELINE, {"hands": {"tip_accel": 0.0}}, {}] + [_setting(s) for s in a.set]
+    labels = ["skeleton alone (shipped, baseline)", "fused, no filter", "fused + Kalman (accel 3)"] + a.set
+    settings = [BASELINE, {"hands": {"landmarks": "fuse"}}, {"hands": {"landmarks": "fuse", "tip_accel": 3.0}}] \
+        + [_setting(s) for s in a.set]
     if a.set:
         labels, settings = labels[:1] + labels[3:], settings[:1] + settings[3:]
     print(f"{'scenario':12s}{'setting':40s}{'frames':>8s}{'3-D p50':>9s}{'p95':>7s}{'across p50':>12s}{'p95':>7s}  mm")

@@ -56,8 +56,8 @@ POINTS: dict[str, str] = {
                       "pointing.focus)",
     "pointing_aim": "the paper's pointing focus: 0.12 m beyond the pointing fingertip along wrist -> tip, every "
                     "frame (the truck follows it)",
-    "fingertip_left": "left hand tip: the skeleton's, moved onto the gesture webcam's fingertip ray and "
-                      "Kalman-filtered (detectors.yaml hands.landmarks, HandEstimate)",
+    "fingertip_left": "left hand tip: the skeleton's; with detectors.yaml hands.landmarks: fuse, moved onto "
+                      "the gesture webcam's fingertip ray and Kalman-filtered (HandEstimate)",
     "fingertip_right": "right hand tip (as fingertip_left)",
     "fingertip_mid": "midpoint of both hand tips (two-hand pointing)",
     "pointing_tip": "tip of the pointing hand",

@@ -8,12 +8,14 @@ hands:
   spread_max: 0.25
   spread_default: 0.15     # until window_s of data exists
   hold_missing_s: 0.5      # a lost hand keeps its last position this long (never the other hand's)
-  landmarks: fuse          # hand tips (the action shot's hands_mid): 'fuse' = the skeleton's tip moved onto the
-                           # gesture webcam's fingertip ray (landmark_camera), 'off' = the skeleton alone
+  landmarks: off           # hand tips (the action shot's hands_mid): 'fuse' = the skeleton's tip moved onto the
+                           # gesture webcam's fingertip ray (landmark_camera), 'off' = the skeleton alone (off: on
+                           # smoke it raised the action camera's jerk to 0.52x the baseline's; SHOTS.md, #14)
   joint_sigma: 0.006       # skeleton joint noise (m per axis): the tip's noise along the webcam ray
   landmark_px: 1.2         # landmark noise (px): the tip's noise across the ray, scaled by depth / focal
   landmark_gate: 0.03      # a fingertip ray farther than this from the skeleton's tip is not used (m)
-  tip_accel: 3.0           # Kalman filter of each tip (constant velocity, white acceleration m/s^2/sqrt(Hz)); 0 = off
+  tip_accel: 0.0           # Kalman filter of each tip (constant velocity, white acceleration m/s^2/sqrt(Hz), e.g. 3.0
+                           # with landmarks: fuse); 0 = off
   tip_lead_s: 0.0          # carry the filter's velocity this far ahead (s; the sensing latency)
 
 landmark_camera:           # the gesture webcam the hand landmarks come from: the bundled set-up's, as simulated; with
