@@ -133,3 +133,19 @@ def test_word_errors_and_bench_tables():
     assert base["recall, shuffled CV"] == 0.866
     lines = table(figs)
     assert lines[0].startswith("pointing classifier") and any("0.912" in line for line in lines)
+
+
+@pytest.mark.slow
+def test_nbest_decoding_keeps_the_best_text_and_adds_its_alternatives(tmp_path):
+    require_system("espeak-ng", "espeak-ng")
+    from stargazer.cues.asr import DEFAULT, Decoding, transcribe_wav
+    from stargazer.cues.mlbench import synthesise
+
+    synthesise("take a closer look at the joint", tmp_path / "s.wav", "en+m3", 180)
+    plain = transcribe_wav(tmp_path / "s.wav", decoding=DEFAULT)
+    many = transcribe_wav(tmp_path / "s.wav", decoding=Decoding(nbest=10))
+    assert [u.text for u in many] == [u.text for u in plain] and plain and not plain[0].alternatives
+    alts = many[0].alternatives
+    assert 1 < len(alts) <= 10 and many[0].text in [t for t, _ in alts]
+    assert sum(w for _, w in alts) == pytest.approx(1.0)
+    assert [w for _, w in alts] == sorted((w for _, w in alts), reverse=True) and len({t for t, _ in alts}) == len(alts)

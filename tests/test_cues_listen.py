@@ -48,6 +48,9 @@ def test_an_utterance_packet_is_what_the_session_input_reads():
     assert [u.text for s in states for u in s.utterances] == ["take a closer look"]
     u = states[0].utterances[0]
     assert u.end == pytest.approx(10.0) and u.end - u.start == pytest.approx(1.25)  # rebased to arrival
+    # `listen --nbest` decides the intent itself: the session takes it and does not classify
+    src.feed("json", utterance_packet(Utterance("close up so and look", 3.0, 4.0), "none"), t=12.0)
+    assert [(u.text, u.intent) for s in src.poll() for u in s.utterances] == [("close up so and look", "none")]
 
 
 def test_a_microphone_that_cannot_record_is_one_line_and_exit_2():

@@ -26,6 +26,12 @@ Decoding (:class:`Decoding`).  Two things were added for #11; the first is on by
   intent accuracy there by 0.01 but not at all on ``speech_dev.tsv`` (0.770 both, 252 clips),
   and it turns garbled none sentences into commands ("close up" spotted as "close look").
 
+* **n-best transcripts** (``Decoding(nbest=40)``, ``stargazer listen --nbest 40``): the
+  utterance also carries pocketsphinx's ``nbest`` best hypotheses, grouped by text and
+  weighted by their share of the paths (:attr:`Utterance.alternatives`), and the intent is
+  judged over all of them (:mod:`stargazer.cues.nbest`).  Off by default: it costs one
+  classifier pass per distinct transcript (about 20 for 40 paths, ~0.5 s CPU here).
+
 ``PREVIOUS`` is the decoding before #11 (LM only, no floor): ``stargazer bench cues`` prints it
 beside ours.
 
@@ -82,6 +88,8 @@ class Decoding:
     #: decode a second time with the command keyphrases and merge them into the LM's words
     #: (off by default: on held-out speech it gained no intent accuracy and added wrong cues)
     commands: bool = False
+    #: keep this many best hypotheses per segment as ``Utterance.alternatives`` (0 = the best only)
+    nbest: int = 0
 
 
 #: the decoding before #11: the LM alone, on the raw samples
@@ -183,7 +191,26 @@ def _segments(d):
     return out
 
 
-def _decode(pcm: bytes | np.ndarray, lm: str | Path, decoding: Decoding = DEFAULT) -> str:
+def _alternatives(d, best: str, n: int) -> tuple[tuple[str, float], ...]:
+    """The ``n`` best paths of the last decoding grouped by text, each with its share of the
+    paths (the best transcript is always among them), heaviest first.  Shares, not the path
+    scores: pocketsphinx's n-best scores lie within a few hundred log units of each other, and
+    weighting by them changed nothing on ``speech_dev.tsv``."""
+    import itertools
+
+    count: Counter = Counter()
+    for h in itertools.islice(d.nbest() or (), n):
+        if h is not None and h.hypstr.strip():
+            count[" ".join(h.hypstr.split())] += 1
+    if best and best not in count:
+        count[best] = max(count.values(), default=1)
+    total = sum(count.values())
+    return tuple((t, c / total) for t, c in count.most_common())
+
+
+def _decode(pcm: bytes | np.ndarray, lm: str | Path, decoding: Decoding = DEFAULT) -> tuple[str, tuple]:
+    """(transcript, alternatives) of one speech segment; alternatives are empty unless
+    ``decoding.nbest``."""
     from . import grammar
 
     x = np.frombuffer(pcm, np.int16) if isinstance(pcm, (bytes, bytearray, memoryview)) else np.asarray(pcm, np.int16)
@@ -193,13 +220,14 @@ def _decode(pcm: bytes | np.ndarray, lm: str | Path, decoding: Decoding = DEFAUL
         _run(d, raw, None)
         hyp = d.hyp()
         text = " ".join(hyp.hypstr.split()) if hyp is not None else ""
+        alts = _alternatives(d, text, decoding.nbest) if decoding.nbest > 0 else ()
         if not (decoding.commands and has_kws):
-            return text
+            return text, alts
         words = _segments(d)
         _run(d, raw, _KWS)
         spots = _segments(d)
         d.activate_search(None)
-    return grammar.merge(words, spots) if spots else text
+    return (grammar.merge(words, spots) if spots else text), alts
 
 
 def transcribe_stream(stream: BinaryIO, *, lm: str | Path = "instructor", t0: float = 0.0,
@@ -213,9 +241,9 @@ def transcribe_stream(stream: BinaryIO, *, lm: str | Path = "instructor", t0: fl
 
     seg = Segmenter(sample_rate=SAMPLE_RATE, vad_mode=vad_mode)
     for s in seg.segment(stream):
-        text = _decode(s.pcm, lm, decoding)
+        text, alts = _decode(s.pcm, lm, decoding)
         if text:
-            yield Utterance(text, t0 + float(s.start_time), t0 + float(s.end_time))
+            yield Utterance(text, t0 + float(s.start_time), t0 + float(s.end_time), alternatives=alts)
 
 
 def transcribe_pcm(samples: np.ndarray, *, lm: str | Path = "instructor", t0: float = 0.0,

@@ -27,6 +27,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="ASR: sentences spoken by each of the 3 voices (default 24: 72 clips, ~2-5 min; 0 = the whole file)")
     parser.add_argument("--asr-file", metavar="TSV", default=None,
                         help="ASR: labelled sentences to speak (default models/speech_unseen.tsv)")
+    parser.add_argument("--asr-nbest", type=int, default=0, metavar="N",
+                        help="ASR: also judge the intent over pocketsphinx's N best transcripts (a third column)")
 
 
 _GESTURES = {
@@ -171,7 +173,8 @@ def run(args: argparse.Namespace) -> int:
             if i % 12 == 0 or i == n:
                 print(f"    ASR clip {i}/{n}", file=sys.stderr, flush=True)
 
-        result["asr"] = mlbench.asr_figures(args.asr_file, args.asr_sentences, progress=progress)
+        result["asr"] = mlbench.asr_figures(args.asr_file, args.asr_sentences, progress=progress,
+                                            nbest=getattr(args, "asr_nbest", 0))
     except ImportError:
         mlbench = None
         result["classifier"] = result["speech"] = "stargazer.cues.mlbench not available"

@@ -11,7 +11,9 @@ cues (take a closer look, look from the top, back to normal) are classified as u
     arecord -t raw -f S16_LE -c 1 -r 16000 | stargazer listen --raw -   # any 16 kHz s16le stream
     stargazer listen --wav take.wav --to 192.168.1.20:12350   # a recording, at its own pace
 
-Each utterance is printed as it is heard. A WAV file is played at its own pace (``--fast``
+With ``--nbest N`` the intent is judged here, over pocketsphinx's N best transcripts
+(:mod:`stargazer.cues.nbest`), and sent with the utterance as ``"intent"``, so the session
+does not classify it again.  Each utterance is printed as it is heard. A WAV file is played at its own pace (``--fast``
 sends as soon as each utterance is decoded), because the session stamps an utterance with
 its arrival time.
 """
@@ -48,6 +50,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--commands", action="store_true",
                         help="also spot the command phrases of stargazer.cues.grammar beside the LM (off: on held-out "
                              "speech it added wrong cues and no accuracy)")
+    parser.add_argument("--nbest", type=int, default=0, metavar="N",
+                        help="judge the intent here over pocketsphinx's N best transcripts and send it with the "
+                             "utterance (default 0: send the text only; 40 cut wrong cues on held-out speech, at "
+                             "about 0.5 s CPU per utterance)")
     parser.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
 
@@ -76,10 +82,13 @@ class Paced(io.RawIOBase):
         return len(data)
 
 
-def utterance_packet(u) -> bytes:
-    """An :class:`~stargazer.cues.state.Utterance` as a packet for the JSON UDP input."""
-    return json.dumps({"type": "utterance", "text": u.text, "start": round(u.start, 3),
-                       "end": round(u.end, 3)}).encode()
+def utterance_packet(u, intent: str | None = None) -> bytes:
+    """An :class:`~stargazer.cues.state.Utterance` as a packet for the JSON UDP input
+    (``intent``: decided here, so the session does not classify the text)."""
+    msg = {"type": "utterance", "text": u.text, "start": round(u.start, 3), "end": round(u.end, 3)}
+    if intent is not None:
+        msg["intent"] = intent
+    return json.dumps(msg).encode()
 
 
 def _stream(args):
@@ -102,7 +111,17 @@ def run(args) -> int:
     from ..errors import UserError
     from .asr import Decoding, microphone, transcribe_stream
 
-    decoding = Decoding(commands=bool(getattr(args, "commands", False)))
+    n_best = max(0, int(getattr(args, "nbest", 0) or 0))
+    decoding = Decoding(commands=bool(getattr(args, "commands", False)), nbest=n_best)
+    judge = None
+    if n_best:
+        from . import nbest
+        from .speech import IntentClassifier
+
+        clf = IntentClassifier.load_default()
+
+        def judge(u):
+            return nbest.intent(clf, u.alternatives or ((u.text, 1.0),))
     stream, close = _stream(args)
     if stream is None:
         try:
@@ -120,11 +139,13 @@ def run(args) -> int:
     n = 0
     try:
         for u in heard:
+            intent = judge(u) if judge is not None else None
             if sock is not None:
-                sock.sendto(utterance_packet(u), args.to)
+                sock.sendto(utterance_packet(u, intent), args.to)
             n += 1
             if not args.quiet:
-                print(f"{u.start:8.2f}-{u.end:.2f} s  \"{u.text}\"", flush=True)
+                said = f"  -> {intent}" if intent is not None else ""
+                print(f"{u.start:8.2f}-{u.end:.2f} s  \"{u.text}\"{said}", flush=True)
     finally:
         close()
         if sock is not None:

@@ -2,7 +2,8 @@
 
 The intent comes from the utterance itself when an upstream recogniser already labelled it
 (the prototype's ``{"shotType": ...}`` packets), else from
-:class:`~stargazer.cues.speech.IntentClassifier` on its text::
+:class:`~stargazer.cues.speech.IntentClassifier` on its text, or over its n-best
+transcripts when the recogniser kept them (:mod:`stargazer.cues.nbest`)::
 
     sp = SpeechIntents(classifier=None, hold_s=0.6, speaking_s=2.0)   # loads the default model lazily
     sp.update(state)   # {'speech_tight': True, 'speech_high': False, 'speech_normal': False, 'speaking': True}
@@ -48,6 +49,10 @@ class SpeechIntents:
             return "none"
         model = self._model()
         try:
+            if utt.alternatives:
+                from . import nbest
+
+                return ALIASES.get(nbest.intent(model, [(t[:MAX_TEXT], w) for t, w in utt.alternatives]), "none")
             return ALIASES.get(model.classify(text), "none")
         except Exception:  # a model failure must not take the session down; it is counted
             self.errors += 1

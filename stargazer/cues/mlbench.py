@@ -193,7 +193,7 @@ def _spoken_rows(path, sentences: int):
 
 
 def asr_figures(path: str | Path | None = None, sentences: int = 24, lm: str = "instructor",
-                progress=None) -> dict:
+                progress=None, nbest: int = 0) -> dict:
     """espeak-ng speech (3 voices, 140-200 wpm, clean and workshop noise at 20/15/10 dB) ->
     pocketsphinx -> intent, ours (:data:`~stargazer.cues.asr.DEFAULT`) beside the decoding
     before #11 (:data:`~stargazer.cues.asr.PREVIOUS`): word accuracy, intent accuracy and
@@ -201,7 +201,12 @@ def asr_figures(path: str | Path | None = None, sentences: int = 24, lm: str = "
 
     ``path`` defaults to ``speech_unseen.tsv`` (never used for an ASR choice: the keyphrase
     thresholds were chosen on ``speech_holdout.tsv``).  ``progress(i, n)`` is called per clip.
+    ``nbest=N`` adds a third column, ``nbest``: ours with the intent judged over the N best
+    transcripts of the same decoding (:mod:`stargazer.cues.nbest`), with its CPU time.
     """
+    from dataclasses import replace
+
+    from . import nbest as nb
     from .asr import DEFAULT, PREVIOUS, transcribe_pcm
     from .spoken import spoken_set
     from .speech import INTENTS, IntentClassifier, per_class_scores
@@ -212,24 +217,32 @@ def asr_figures(path: str | Path | None = None, sentences: int = 24, lm: str = "
                 "reason": "espeak-ng not installed (Debian package espeak-ng)", "rows": []}
     clf = IntentClassifier.load_default()
     rows = _spoken_rows(path, sentences)
-    decodings = {"baseline": PREVIOUS, "ours": DEFAULT}
+    decodings = {"baseline": PREVIOUS, "ours": replace(DEFAULT, nbest=max(0, nbest))}
+    keys = list(decodings) + (["nbest"] if nbest > 0 else [])
     clips: list[dict] = []
-    lat: dict = {k: [] for k in decodings}
+    lat: dict = {k: [] for k in keys}
+    judge_ms: list[float] = []
     for n, clip in enumerate(spoken_set(rows, progress=progress)):
         rec = {"label": clip.label, "said": clip.sentence, "voice": clip.voice, "speed": clip.speed, "noise": clip.noise}
         for k, dec in decodings.items():
-            heard = " ".join(u.text for u in transcribe_pcm(clip.pcm, lm=lm, decoding=dec))
+            utts = transcribe_pcm(clip.pcm, lm=lm, decoding=dec)
+            heard = " ".join(u.text for u in utts)
             rec[k] = {"heard": heard, "intent": clf.classify(heard), "errors": word_errors(clip.sentence, heard)[0]}
+            if dec.nbest:   # the same decoding, judged over its n-best (segments joined as in `heard`)
+                c0 = time.thread_time()
+                rec["nbest"] = dict(rec[k], intent=nb.intent(clf, joined_alternatives(utts, dec.nbest)))
+                judge_ms.append(1e3 * (time.thread_time() - c0))
             if n % 4 == 0 and clip.snr_db is None:   # latency on a quarter of the clean clips
-                x = cue_latency(clip.pcm, clf, lm=lm, decoding=dec)
-                if x is not None:
-                    lat[k].append(x)
+                for kk in ([k, "nbest"] if dec.nbest else [k]):
+                    x = cue_latency(clip.pcm, clf, lm=lm, decoding=dec, use_nbest=kk == "nbest")
+                    if x is not None:
+                        lat[kk].append(x)
         rec["words"] = word_errors(clip.sentence, "")[1]
         clips.append(rec)
 
     def score(sel) -> dict:
         out = {}
-        for k in decodings:
+        for k in keys:
             words = sum(c["words"] for c in sel)
             truth, pred = [c["label"] for c in sel], [c[k]["intent"] for c in sel]
             out[k] = {"word_accuracy": 1 - sum(c[k]["errors"] for c in sel) / max(words, 1),
@@ -242,7 +255,8 @@ def asr_figures(path: str | Path | None = None, sentences: int = 24, lm: str = "
     for c in clips:
         cells.setdefault((c["voice"], c["speed"], c["noise"]), []).append(c)
     out: dict = {"title": f"ASR on espeak-ng speech (pocketsphinx, {lm} LM): {path.name}, {len(rows)} sentences x 3 voices"
-                          " (baseline = LM only, before #11)",
+                          " (baseline = LM only, before #11" + (f"; n-best = ours judged over {nbest} best" if nbest > 0 else "")
+                          + ")", "nbest": max(0, nbest),
                  "available": True, "file": path.name, "sentences": len(rows), "clips": len(clips),
                  "all": score(clips), "samples": clips,
                  "cells": {" ".join(map(str, k)): score(v) for k, v in sorted(cells.items())}}
@@ -259,9 +273,22 @@ def asr_figures(path: str | Path | None = None, sentences: int = 24, lm: str = "
             rows_out.append(_row(f"{c} {m}, speech", a["baseline"]["per_intent"][c][m], a["ours"]["per_intent"][c][m],
                                  f"{a['ours']['per_intent'][c]['predicted']} predicted, {a['ours']['per_intent'][c]['support']} said"
                                  if m == "precision" else ""))
-    false_cmd = {k: sum(1 for c in clips if c[k]["intent"] not in ("none", c["label"])) for k in decodings}
+    false_cmd = {k: sum(1 for c in clips if c[k]["intent"] not in ("none", c["label"])) for k in keys}
     rows_out.append(_row("wrong cues (a command not said)", false_cmd["baseline"], false_cmd["ours"],
                          "e.g. a zoom when none or high was said"))
+    if nbest > 0:
+        nbs = a["nbest"]
+        rows_out.append(_row(f"intent accuracy, speech, {nbest}-best", a["ours"]["intent_accuracy"], nbs["intent_accuracy"],
+                             "baseline here = ours (1-best), same decoding"))
+        for c in ("tight", "high"):
+            rows_out.append(_row(f"{c} P / R, speech, {nbest}-best",
+                                 f"{a['ours']['per_intent'][c]['precision']:.3f} / {a['ours']['per_intent'][c]['recall']:.3f}",
+                                 f"{nbs['per_intent'][c]['precision']:.3f} / {nbs['per_intent'][c]['recall']:.3f}",
+                                 "baseline here = ours (1-best)"))
+        rows_out.append(_row(f"wrong cues, {nbest}-best", false_cmd["ours"], false_cmd["nbest"], "baseline here = ours (1-best)"))
+        out["nbest_judge_cpu_ms"] = {"p50": float(np.median(judge_ms)), "p95": float(np.percentile(judge_ms, 95))}
+        rows_out.append(_row(f"transcripts -> intent [ms], CPU p50, {nbest}-best", None, out["nbest_judge_cpu_ms"]["p50"],
+                             f"p95 {out['nbest_judge_cpu_ms']['p95']:.0f} ms; 1-best: see the speech table (<= 20 ms)"))
     out["wrong_cues"] = false_cmd
     for k, v in lat.items():
         out.setdefault("cue_latency_s", {})[k] = {"p50": float(np.median(v)) if v else None,
@@ -269,6 +296,10 @@ def asr_figures(path: str | Path | None = None, sentences: int = 24, lm: str = "
     lb, lo = out["cue_latency_s"]["baseline"], out["cue_latency_s"]["ours"]
     rows_out.append(_row("end of speech -> cue (s), median", lb["p50"], lo["p50"],
                          f"streamed, {lo['n']} clean clips; max {lo['max'] or 0:.2f} s (baseline {lb['max'] or 0:.2f} s)"))
+    if nbest > 0:
+        ln = out["cue_latency_s"]["nbest"]
+        rows_out.append(_row(f"end of speech -> cue (s), median, {nbest}-best", lo["p50"], ln["p50"],
+                             f"baseline here = ours (1-best); max {ln['max'] or 0:.2f} s"))
     out["rows"] = rows_out
     return out
 
@@ -277,13 +308,15 @@ def asr_grid(figs: dict) -> list[str]:
     """Printable lines: word and intent accuracy per voice x speed x noise, baseline | ours."""
     if not figs.get("available"):
         return []
-    lines = ["word / intent accuracy per voice x speed x noise (baseline -> ours; n clips)",
+    nb = "nbest" in figs["all"]
+    lines = [f"word / intent accuracy per voice x speed x noise (baseline -> ours{' -> n-best' if nb else ''}; n clips)",
              f"  {'voice':7s} {'wpm':>4s} {'noise':>6s} {'n':>3s}   {'word acc':>13s}   {'intent acc':>13s}"]
 
     def line(name, sc):
         b, o = sc["baseline"], sc["ours"]
         return (f"  {name:19s} {sc['n']:>3d}   {b['word_accuracy']:.2f} -> {o['word_accuracy']:.2f}"
-                f"   {b['intent_accuracy']:.2f} -> {o['intent_accuracy']:.2f}")
+                f"   {b['intent_accuracy']:.2f} -> {o['intent_accuracy']:.2f}"
+                + (f" -> {sc['nbest']['intent_accuracy']:.2f}" if nb else ""))
 
     for key, sc in figs["cells"].items():
         voice, speed, noise = key.split(" ", 2)
@@ -320,33 +353,48 @@ def streamed_latency(wav, lm: str = "instructor", decoding=None, parts: bool = F
     return (audio, lat - audio) if parts else lat
 
 
-def cue_latency(wav, classifier, lm: str = "instructor", decoding=None) -> float | None:
-    """:func:`streamed_latency` plus the intent classification of the last utterance: end of
-    speech -> cue."""
-    lat, text, _ = _streamed(wav, lm, decoding)
+def joined_alternatives(utts, n: int) -> tuple[tuple[str, float], ...]:
+    """The n-best of several utterances joined as one text (as the bench joins their
+    transcripts): every combination, shares multiplied, the ``n`` heaviest kept."""
+    out: list[tuple[str, float]] = [("", 1.0)]
+    for u in utts:
+        alts = u.alternatives or ((u.text, 1.0),)
+        out = sorted((((a + " " + b).strip(), wa * wb) for a, wa in out for b, wb in alts), key=lambda x: -x[1])[:n]
+    return tuple(out)
+
+
+def cue_latency(wav, classifier, lm: str = "instructor", decoding=None, use_nbest: bool = False) -> float | None:
+    """:func:`streamed_latency` plus the intent classification of the last utterance (over its
+    n-best with ``use_nbest``): end of speech -> cue."""
+    from . import nbest
+
+    lat, utt, _ = _streamed(wav, lm, decoding)
     if lat is None:
         return None
     t0 = time.perf_counter()
-    classifier.classify(text)
+    if use_nbest and utt.alternatives:
+        nbest.intent(classifier, utt.alternatives)
+    else:
+        classifier.classify(utt.text)
     return lat + time.perf_counter() - t0
 
 
-def _streamed(wav, lm, decoding) -> tuple[float | None, str, float | None]:
+def _streamed(wav, lm, decoding) -> tuple[float | None, object, float | None]:
     from .asr import DEFAULT, SAMPLE_RATE, read_wav, transcribe_stream
 
     pcm = read_wav(wav) if isinstance(wav, (str, Path)) else np.asarray(wav, np.int16)
     loud = np.nonzero(np.abs(pcm.astype(np.int32)) > 300)[0]
     if not len(loud):
-        return None, "", None
+        return None, None, None
     end_of_speech = (loud[-1] + 1) / SAMPLE_RATE
     stream = _Counting(np.concatenate([pcm, np.zeros(2 * SAMPLE_RATE, np.int16)]).tobytes())
-    last, text, audio = None, "", None
+    last, utt, audio = None, None, None
     for u in transcribe_stream(stream, lm=lm, decoding=decoding or DEFAULT):  # the last one ends with the speech
         audio = stream.pos / (2 * SAMPLE_RATE)
-        last, text = audio + (time.perf_counter() - stream.t_read), u.text
+        last, utt = audio + (time.perf_counter() - stream.t_read), u
     if last is None:
-        return None, "", None
-    return last - end_of_speech, text, audio - end_of_speech
+        return None, None, None
+    return last - end_of_speech, utt, audio - end_of_speech
 
 
 def table(figs: dict) -> list[str]:

@@ -36,6 +36,10 @@ class Utterance:
     #: an intent label already decided upstream ("tight", "high", "normal", "none"), e.g. the
     #: prototype's ``{"shotType": ...}`` packets; ``None`` = classify ``text``
     intent: str | None = None
+    #: the recogniser's n-best transcripts with their shares (summing to 1), when it kept them
+    #: (:class:`stargazer.cues.asr.Decoding` ``nbest``); the intent is then judged over all of
+    #: them (:mod:`stargazer.cues.nbest`).  Empty = ``text`` alone
+    alternatives: tuple[tuple[str, float], ...] = ()
 
 
 @dataclass(frozen=True)
