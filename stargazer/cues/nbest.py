@@ -10,14 +10,19 @@ decide: below an intent's floor the answer is ``none``::
 
     from stargazer.cues import nbest
     alts = (("take a closer look at the", 0.6), ("a closer look at the", 0.4))
-    nbest.probabilities(clf, alts)      # array([0.93, 0.01, 0.06]) over clf.classes
-    nbest.intent(clf, alts)             # 'tight'
+    nbest.probabilities(clf, alts)      # (3,) over clf.classes, the weighted mean
+    nbest.intent(clf, alts)             # 'tight', 'high' or 'none' (below the intent's floor)
     nbest.intent(clf, ())               # 'none'
 
 Spread-out hypotheses lower the top intent's mean probability, so doubtful audio abstains
-more often: on ``speech_dev.tsv`` spoken (252 clips) wrong cues fell from 26 to 18 with the
-40 best paths.  The cost is one classifier pass per distinct transcript (about 20 of them
-for 40 paths: see ``stargazer bench cues --asr-nbest``).
+more often.  Measured with the 40 best paths (espeak-ng voices x speeds x noise, as in
+``stargazer bench cues``): on ``speech_dev.tsv`` (252 clips) intent accuracy 0.766 -> 0.790
+and wrong cues 26 -> 18, but on ``speech_holdout.tsv`` (180 clips) 0.783 -> 0.761 and
+11 -> 14 (tight recall 0.68 -> 0.55); 10 or 20 paths, path-score weights and a weighted
+vote of per-hypothesis labels did no better.  The n-best lists mostly differ in function
+words, so they rarely bring back a lost command word.  The cost is one classifier pass per
+distinct transcript (about 20 for 40 paths, ~0.5 s CPU on a loaded 2-core machine), so
+:class:`~stargazer.cues.asr.Decoding` keeps ``nbest=0`` by default.
 """
 
 from __future__ import annotations
