@@ -20,7 +20,9 @@ more often.  Measured with the 40 best paths (espeak-ng voices x speeds x noise,
 and wrong cues 26 -> 18, but on ``speech_holdout.tsv`` (180 clips) 0.783 -> 0.761 and
 11 -> 14 (tight recall 0.68 -> 0.55); 10 or 20 paths, path-score weights and a weighted
 vote of per-hypothesis labels did no better.  The n-best lists mostly differ in function
-words, so they rarely bring back a lost command word.  The cost is one classifier pass per
+words, so they rarely bring back a lost command word.  On the report files, never used for a
+choice (``stargazer bench cues --asr-nbest 40``, 72 clips each): ``speech_unseen.tsv``
+0.847 -> 0.903, wrong cues 7 -> 1; ``speech_fresh.tsv`` 0.653 -> 0.750, wrong cues 12 -> 5.  The cost is one classifier pass per
 distinct transcript (about 20 for 40 paths, ~0.5 s CPU on a loaded 2-core machine), so
 :class:`~stargazer.cues.asr.Decoding` keeps ``nbest=0`` by default.
 """
