@@ -52,8 +52,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "speech it added wrong cues and no accuracy)")
     parser.add_argument("--nbest", type=int, default=0, metavar="N",
                         help="judge the intent here over pocketsphinx's N best transcripts and send it with the "
-                             "utterance (default 0: send the text only; 40 cut wrong cues on held-out speech, at "
-                             "about 0.5 s CPU per utterance)")
+                             "utterance (default 0: send the text only; 40 cut wrong cues on 3 of 4 spoken test "
+                             "files but not on speech_holdout, at about 0.5 s CPU per utterance)")
     parser.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
 
