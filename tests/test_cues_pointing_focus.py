@@ -176,3 +176,50 @@ def test_a_touching_fingertip_points_into_the_prop_only_once_the_hand_holds_stil
         tip = np.array([1.29, 0.0 + 0.012 * k, 0.02])  # 0.36 m/s along the base, 1 cm above it
         moving.update(k / 30, "right", tip, tip + np.array([0.12, 0.0, 0.10]))
     assert moving.prop != "base"
+
+
+def _hold_then(f, tip, wrist, t, frames=15):
+    for _ in range(frames):
+        f.update(t, "right", tip, wrist)
+        t += 1 / 30
+    return t
+
+
+def test_a_finger_sweeping_along_the_bench_takes_the_focus_with_it():
+    """A held point whose fingertip then moves across the finger, level, points along a trajectory
+    (the paper); the focus follows the ray (a pull-back, along the finger, does not: test above)."""
+    f = PointingFocus(SCENE, smooth_s=0.0)
+    tip = np.array([1.45, 0.0, 0.20])
+    d = CUP.center - tip
+    t = _hold_then(f, tip, tip - 0.15 * d / np.linalg.norm(d), 0.0)
+    assert f.prop == "cup"
+    for _ in range(30):  # 0.25 m/s sideways, the finger's direction unchanged, for 1 s
+        tip = tip + np.array([0.0, 0.25 / 30, 0.0])
+        point = f.update(t, "right", tip, tip - 0.15 * d / np.linalg.norm(d))
+        t += 1 / 30
+    assert f.prop is None  # off the cup, on the table the ray meets
+    s = -tip[2] / d[2] * 1.0
+    np.testing.assert_allclose(point, tip + s * d, atol=0.02)
+
+
+def test_a_hand_still_reaching_in_frames_the_papers_point_and_latches_no_prop_it_crosses():
+    f = PointingFocus(SCENE, smooth_s=0.0)
+    tip = np.array([1.50, 0.0, 0.30])
+    for k in range(8):  # reaching in at 0.6 m/s, the ray through the cup all the way
+        tip = tip + np.array([-0.02, 0.0, -0.004])
+        wrist = _aim(tip, CUP.center)
+        point = f.update(k / 30, "right", tip, wrist)
+        assert f.prop is None
+        np.testing.assert_allclose(point, pointing_focus(tip, wrist, 0.12))
+    _hold_then(f, tip, wrist, 8 / 30)  # it holds still: now the ray's prop
+    assert f.prop == "cup"
+
+
+def test_a_prop_wider_than_an_object_shot_is_framed_where_the_ray_meets_it():
+    deck = Prop.on_table("deck", "box", (0.22, 0.60, 0.02), (1.30, 0.0), (0.7, 0.5, 0.3, 1))
+    tip = np.array([1.50, 0.25, 0.20])
+    target = np.array([1.30, 0.25, 0.02])
+    point, name = ray_focus(tip, _aim(tip, target), Scene.of([deck]), margin=0.0)
+    assert name == "deck" and deck.extent > 0.25
+    np.testing.assert_allclose(point, target, atol=1e-6)  # its end, not its middle
+    assert np.linalg.norm(point - deck.center) > 0.2

@@ -228,3 +228,25 @@ def test_reload_of_shot_files(tmp_path, library):
         assert d.tick(CueScript.load(TOUR).cues_at(0.1)).request.shot == before.shot
     finally:
         d.close()
+
+
+@pytest.mark.parametrize("tree", ["stargazer.yaml", "paper.yaml"])
+def test_the_first_hand_of_a_two_hand_point_is_no_object_shot(library, tmp_path, tree):
+    """A two-hand point's second hand switches on a few frames after the first (#14: a 0.4 s object
+    shot before the orbit in clay and corners); while the classifier already calls it pointing
+    (``two_hand_forming``), the first hand's point is not an object cue."""
+    script = """
+always: [hands_visible]
+duration: 6s
+cues:
+  - {flag: point_right, from: 1s, to: 5s, points: {pointing_focus: [1.2, 0.0, 0.05]}}
+  - {flag: two_hand_forming, from: 1s, to: 1.2s}
+  - {flag: point_left, from: 1.2s, to: 5s}
+"""
+    out = run(TREES / tree, script, library, tmp_path)
+    assert all(out[t].shot == "action" for t in (1.0, 1.1, 1.2, 1.4))
+    assert out[1.6].shot == "orbit"
+    # the same point without the other hand forming: an object shot at once
+    alone = run(TREES / tree, script.replace("  - {flag: two_hand_forming, from: 1s, to: 1.2s}\n", "")
+                .replace("  - {flag: point_left, from: 1.2s, to: 5s}\n", ""), library, tmp_path)
+    assert alone[1.0].shot == "object"

@@ -193,3 +193,31 @@ def test_looking_at_the_camera_looks_at_where_the_camera_is(tmp_path):
     s = sim.truth(1.5)
     d = sim.camera_position - head(s)
     np.testing.assert_allclose(s.head_direction, d / np.linalg.norm(d))
+
+
+def test_what_a_hand_points_at_is_what_its_held_ray_meets(tmp_path):
+    """The truth of the object shot (#14): a named prop is that prop; a point in the air above the
+    bench is the bench (or the thing) the held finger's ray meets beyond it; a sweep's moves along."""
+    from stargazer.workcell import WORKCELL
+
+    p = tmp_path / "s.yaml"
+    p.write_text("""
+props: {cup: {at: [1.16, 0.30], shape: cylinder, size: [0.08, 0.10], colour: blue}}
+timeline:
+  - {do: point, hand: right, target: cup, duration: 3}
+  - {do: point, hand: right, target: [1.25, -0.10, 0.06], duration: 3}
+  - {do: sweep, hand: right, from: [1.24, -0.20, 0.05], to: [1.24, 0.10, 0.05], duration: 1.5}
+""")
+    sc = Scenario.load(p)
+    sim = SimulatedInstructor(sc, seed=0)
+    cup, air, sweep = sc.actions
+    np.testing.assert_allclose(sim.truth(cup.onset + 0.5).targets["right"], sc.props["cup"])
+    np.testing.assert_allclose(sim.truth(cup.start + 0.1).targets["right"], sc.props["cup"])  # reaching in too
+    on = sim.truth(air.onset + 0.5).targets["right"]
+    assert on[2] == pytest.approx(WORKCELL.table_z, abs=1e-6)  # on the table, not 6 cm above it
+    tip = sim.truth(air.onset + 0.5).joints["hand_tip_right"]
+    d = (np.array([1.25, -0.10, 0.06]) - tip) / np.linalg.norm(np.array([1.25, -0.10, 0.06]) - tip)
+    assert np.linalg.norm(np.cross(on - tip, d)) < 0.01  # on the finger's ray through the target
+    t_sweep = sweep.onset + sweep.args["hold"]
+    ys = [sim.truth(t_sweep + u * 1.5).targets["right"][1] for u in (0.0, 0.5, 1.0)]
+    assert ys[0] < ys[1] < ys[2] and ys[2] - ys[0] > 0.25  # it follows the sweep

@@ -30,7 +30,7 @@ subtrees:
     do:
       sequence:
         - cue: point debounce 0.3s
-        - inverter: {cue: two_hand_point debounce 0.5s}   # a two-hand point ending is no single-hand point
+        - inverter: {cue: two_hand_forming debounce 0.5s} # a two-hand point forming or ending is no single-hand point
         - set: {presenting: false}
         - selector:
             - sequence:

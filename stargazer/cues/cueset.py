@@ -34,6 +34,8 @@ FLAGS: dict[str, str] = {
     "point_left": "the left hand is pointing",
     "point_right": "the right hand is pointing",
     "two_hand_point": "both hands are pointing",
+    "two_hand_forming": "both hands point, or one does and the classifier already calls the other pointing "
+                        "(a two-hand point forming: its second hand's filter is a few frames behind)",
     "sweep": "a pointing fingertip sweeps horizontally fast (truck cue)",
     "hand_hidden": "a hand is hidden behind the body (reset cue, debounced)",
     "facing_camera": "the instructor faces the robot camera",

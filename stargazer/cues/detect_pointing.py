@@ -58,9 +58,10 @@ def ray_focus(tip, wrist, scene, distance: float = 0.12, max_range: float = 1.5,
     d = d / n
     if scene is not None:
         if prefer is not None and prefer in scene.props:
-            s = scene.props[prefer].hit(tip, d, 2 * margin, touch)
+            prop = scene.props[prefer]
+            s = prop.hit(tip, d, 2 * margin, touch)
             if s is not None and s <= max_range:
-                return scene.props[prefer].center.copy(), prefer
+                return prop.focus(tip + s * d), prefer
         hit = scene.raycast(tip, d, max_range, margin, touch=touch)
         if hit is not None:
             return hit.point, hit.prop
@@ -87,6 +88,12 @@ class PointingFocus:
         #: the ray must stay on another prop (or leave for the table) this long before the focus
         #: follows it (s), so a ray grazing a prop's edge or starting to pull back does not jump
         self.switch_s = 0.2
+        #: a held point whose fingertip then moves across the finger (``|cos| <= max_along``
+        #: between the motion and the finger, on the ground plane) and level (vertical at most
+        #: ``max_vertical`` of horizontal) sweeps: the focus follows the ray (the paper: "Stargazer
+        #: will continue to follow the instructor's hand while they point (this allows for them to
+        #: point along a trajectory)"); the sweep detector's own figures
+        self.max_along, self.max_vertical = 0.7, 0.5
         self.reset()
 
     def reset(self) -> None:
@@ -99,6 +106,7 @@ class PointingFocus:
         self._tips: deque = deque()
         self._still = False  # a focus was found while the fingertip held still
         self._cand: tuple[str | None, float] | None = None  # another prop the ray is on, since
+        self._held: np.ndarray | None = None  # the finger's direction when the hand last held still
         #: the paper's point (``distance`` beyond the tip), updated every frame (the truck follows it)
         self.aim: np.ndarray | None = None
 
@@ -110,6 +118,18 @@ class PointingFocus:
             tr.popleft()
         span = tr[-1][0] - tr[0][0]
         return float(np.linalg.norm(tr[-1][1] - tr[0][1])) / span if span >= 0.05 else None
+
+    def _across(self) -> bool:
+        """The fingertip moves across the finger's direction (as the hand last held still), level: a
+        finger sweeping along the bench, "pointing along a trajectory"; not along the finger
+        (reaching in, pulling back, however the finger turns meanwhile) nor up."""
+        move = self._tips[-1][1] - self._tips[0][1]
+        h = float(np.linalg.norm(move[:2]))
+        f = (self.direction if self._held is None else self._held)[:2]  # as the hand last held still
+        fn = float(np.linalg.norm(f))
+        if h < 1e-6 or abs(float(move[2])) > self.max_vertical * h:
+            return False
+        return fn < 1e-6 or abs(float(f @ move[:2])) / (fn * h) <= self.max_along
 
     def update(self, t: float, side: str | None, tip, wrist) -> np.ndarray | None:
         """The focus at ``t`` for the pointing ``side`` (None: nobody points, which resets)."""
@@ -140,18 +160,27 @@ class PointingFocus:
         speed = self._tip_speed(t, tip)
         moving = speed is not None and speed > self.still_speed
         resting = speed is not None and not moving  # known to hold still
-        if self.mode == "ray" and moving and self._still:
+        sweeping = moving and self._still and self._across()
+        if self.mode == "ray" and moving and self._still and not sweeping:
             self._t_point = t  # a moving hand: the last still focus stands
             return self.point
-        self._still = self._still or not moving
+        self._still = self._still or resting
+        if resting:
+            self._held = self.direction.copy()
         if self.mode == "paper":
             point, prop = pointing_focus(tip, np.asarray(tip, float) - self.direction, self.distance), None
+        elif not self._still:
+            # still reaching in: the paper's point, which goes where the hand goes; the ray of a
+            # hand on its way crosses props it does not point at, and is not latched
+            point, prop = self.aim.copy(), None
         else:
             # a fingertip against a prop points into it only once the hand holds still: on its way
-            # out of work on a base, it grazes the base
+            # out of work on a base, it grazes the base.  A sweeping ray follows at once: what it
+            # leaves is no edge noise
             point, prop = ray_focus(tip, None, self.scene, self.distance, self.max_range, self.margin,
-                                    direction=self.direction, prefer=self.prop, touch=resting)
-        if point is not None and self.point is not None and self._still and prop != self.prop:
+                                    direction=self.direction, prefer=None if sweeping else self.prop,
+                                    touch=resting or sweeping)
+        if point is not None and self.point is not None and self._still and prop != self.prop and not sweeping:
             if self._cand is None or self._cand[0] != prop:
                 self._cand = (prop, t)
             if t - self._cand[1] < self.switch_s - 1e-9:

@@ -150,6 +150,10 @@ class CueDetector:
             values[f"pointing_confidence_{s}"] = 0.0 if c is None else c
         flags["point"] = pointing["left"] or pointing["right"]
         flags["two_hand_point"] = pointing["left"] and pointing["right"]
+        # the second hand of a two-hand point switches on a few frames after the first: a single-hand
+        # point whose other hand the classifier already calls pointing is that, not an object cue
+        firm = {s: (self.pointing.confidence[s] or 0.0) >= p.pointing.threshold for s in SIDES}
+        flags["two_hand_forming"] = flags["point"] and all(pointing[s] or firm[s] for s in SIDES)
         active = [s for s in SIDES if pointing[s]]
         side = max(active, key=lambda s: self.pointing.started[s]) if active else None
         focus = self.focus.update(t, side, None if side is None else tips[side],
@@ -166,7 +170,6 @@ class CueDetector:
                     values["pointing_prop"] = self.focus.prop
         # a sweep starts only on frames the classifier itself calls pointing (not on the filter's
         # hold while a hand relaxes out of the pose and pulls back)
-        firm = {s: (self.pointing.confidence[s] or 0.0) >= p.pointing.threshold for s in SIDES}
         sweeping = {s: self.sweep.update(t, s, pointing[s], tips[s], wrists[s], can_start=firm[s]) for s in SIDES}
         flags["sweep"] = sweeping["left"] or sweeping["right"]
         sweep_side = next((s for s in active if sweeping[s]), active[0] if active else None)

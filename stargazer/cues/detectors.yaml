@@ -20,14 +20,16 @@ pointing:
                            # hand that flickers through a point-like pose cut to the object shot)
   off_frames: 4            # consecutive non-pointing frames to switch off (prototype: about 10)
   hold_missing_s: 0.25     # landmarks lost for less than this keep the state
-  focus: ray               # pointing_focus: 'ray' = what the wrist -> tip ray meets (a prop's centre or the
-                           # table top), the paper's point below when it meets nothing; 'paper' = always
-                           # the paper's point (focus_distance beyond the fingertip)
+  focus: ray               # pointing_focus: 'ray' = what the wrist -> tip ray meets (a prop's centre, where
+                           # it meets a prop wider than 0.25 m, or the table top), the paper's point below
+                           # when it meets nothing or while the hand still reaches in (before it first holds
+                           # still); 'paper' = always the paper's point (focus_distance beyond the fingertip)
   focus_distance: 0.12     # the paper's focus: this far beyond the fingertip along wrist -> tip
   ray_range: 1.5           # the ray looks this far from the fingertip (m)
   ray_margin: 0.03         # a prop grown by this on every side counts as hit (sensor noise on the finger)
   ray_still_speed: 0.15    # the ray's focus moves only while the fingertip is slower than this (m/s): a hand
-                           # pulling back out of a point sweeps its ray across the bench
+                           # pulling back out of a point sweeps its ray across the bench; or while it moves
+                           # across the finger held before, level (a sweep: the focus follows the ray)
   focus_hold_s: 1.5        # wrist and fingertip both lost while the point cue stays on: hold the last focus (and
                            # that fingertip, so the orbit keeps both tips) this long
 

@@ -34,6 +34,9 @@ from .pointing import N_FEATURES, DEFAULT_WEIGHTS, PointingClassifier, features,
 
 #: 4,101 real MediaPipe hand-landmark samples (Apache-2.0 public gesture data; licence beside it)
 DEFAULT_CSV = Path(__file__).resolve().parent / "data" / "hand_landmarks" / "pointing.csv"
+#: 800 hard negatives (issue #14): working hands with the index out and another finger at most half
+#: curled, from the parametric hand seen by the gesture webcam (``make_hard_negatives.py`` beside it)
+HARD_NEGATIVES_CSV = DEFAULT_CSV.with_name("hard_negatives.csv")
 TARGET_PRECISION = 0.97
 TARGET_RECALL = 0.95
 PAPER_THRESHOLD = 0.85
@@ -182,11 +185,13 @@ def cross_validate(Xn: np.ndarray, y: np.ndarray, fold: np.ndarray, progress: Ca
 
 def train_pointing(csv_path: str | Path = DEFAULT_CSV, out_path: str | Path | None = DEFAULT_WEIGHTS, *, folds: int = 5,
                    seed: int = 0, clustered: bool = True, progress: Callable[[str], None] | None = print,
-                   rows: int | None = None, **fit_kw) -> dict:
+                   rows: int | None = None, extra: tuple[str | Path, ...] = (HARD_NEGATIVES_CSV,), **fit_kw) -> dict:
     """Cross-validate, choose the threshold, train on all rows and (if ``out_path``) save.
 
+    ``extra``: more labelled CSVs trained on beside ``csv_path`` (by default the hard negatives),
+    in the same folds; the report gives each one's out-of-fold figures too (``cv_extra``).
     Returns a report dict (also stored as the weights' ``info``).  ``rows`` trains on a
-    stratified subset (tests use it to stay fast).
+    stratified subset of ``csv_path`` (tests use it to stay fast).
     """
     from .pointing import read_pointing_csv
 
@@ -196,7 +201,14 @@ def train_pointing(csv_path: str | Path = DEFAULT_CSV, out_path: str | Path | No
             np.random.default_rng(seed).permutation(np.flatnonzero(y == c))[: max(1, int(rows * (y == c).mean()))]
             for c in (0, 1)]))
         Xn, y = Xn[keep], y[keep]
-    report: dict = {"rows": int(len(y)), "pointing_rows": int(y.sum()), "folds": folds, "seed": seed, "cv": {}}
+    source = np.zeros(len(y), dtype=int)  # 0: csv_path, k: extra[k - 1]
+    for k, path in enumerate(extra, 1):
+        Xe, ye = read_pointing_csv(path)
+        if rows is not None:
+            Xe, ye = Xe[: max(1, rows // 5)], ye[: max(1, rows // 5)]
+        Xn, y, source = np.concatenate([Xn, Xe]), np.concatenate([y, ye]), np.concatenate([source, np.full(len(ye), k)])
+    report: dict = {"rows": int(len(y)), "pointing_rows": int(y.sum()), "folds": folds, "seed": seed, "cv": {},
+                    "extra": {Path(p).name: int((source == k).sum()) for k, p in enumerate(extra, 1)}}
     schemes = [("shuffled", stratified_folds(y, folds, seed))]
     if clustered:
         schemes.append(("clustered", clustered_folds(Xn, y, folds, seed)))
@@ -208,6 +220,10 @@ def train_pointing(csv_path: str | Path = DEFAULT_CSV, out_path: str | Path | No
     threshold, why = choose_threshold(oof["shuffled"], y)
     for name, p in oof.items():
         report["cv"][name] = {"at_threshold": pr_at(p, y, threshold), "at_0.85": pr_at(p, y, PAPER_THRESHOLD)}
+        if extra:  # the bundled data alone, and each extra file, out of fold
+            report.setdefault("cv_extra", {})[name] = {
+                Path(csv_path).name: pr_at(p[source == 0], y[source == 0], threshold),
+                **{Path(e).name: pr_at(p[source == k], y[source == k], threshold) for k, e in enumerate(extra, 1)}}
     report["threshold"] = threshold
     report["threshold_reason"] = why
     if progress:

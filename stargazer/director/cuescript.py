@@ -113,6 +113,8 @@ class CueScript:
                     points.pop(name, None)
         if flags.get("point_left") and flags.get("point_right"):
             flags.setdefault("two_hand_point", True)
+        if flags.get("two_hand_point"):
+            flags.setdefault("two_hand_forming", True)
         if "raise_hand_left" in flags or "raise_hand_right" in flags:
             flags.setdefault("raise_hand", True)
         return Cues(t=t, flags=flags, points=points, values=values)

@@ -31,6 +31,11 @@ import numpy as np
 from stargazer.workcell import WORKCELL
 
 
+#: a prop at most this wide (m) is framed whole (its centre) when pointed at; a larger one where the
+#: ray meets it.  The object shot frames 0.12 m at half the image width: 0.24 m across
+FIT = 0.25
+
+
 @dataclass(frozen=True)
 class Prop:
     name: str
@@ -47,6 +52,17 @@ class Prop:
         size = _half_size(shape, extent)
         p = cls(name, shape, size, np.zeros(3), tuple(rgba))
         return cls(name, shape, size, _on_table(float(xy[0]), float(xy[1]), p.half_height), tuple(rgba))
+
+    @property
+    def extent(self) -> float:
+        """The prop's largest full size (m): a box's longest side, a cylinder's diameter or height."""
+        return 2.0 * float(max(self.size))
+
+    def focus(self, point) -> np.ndarray:
+        """What to frame when a ray meets the prop at ``point``: its centre when the prop is at most
+        :data:`FIT` across (it fits an object shot), else ``point`` (a finger on one end of a
+        skateboard deck points at that end, not at the middle of the deck)."""
+        return self.center.copy() if self.extent <= FIT + 1e-9 else np.asarray(point, float).copy()
 
     @property
     def half_height(self) -> float:
@@ -212,7 +228,8 @@ TABLE = TableGeometry()
 
 @dataclass(frozen=True)
 class RayHit:
-    """What a ray met: ``point`` to frame (a prop's centre, or where it meets the table top),
+    """What a ray met: ``point`` to frame (a prop's centre, where it meets a prop wider than
+    :data:`FIT`, or where it meets the table top),
     ``prop`` the prop's name (None for the table) and ``distance`` along the ray (m)."""
 
     point: np.ndarray
@@ -246,7 +263,7 @@ class Scene:
         for p in self.props.values():
             s = p.hit(o, d, margin, touch)
             if s is not None and s <= max_range and (best is None or s < best.distance):
-                best = RayHit(p.center.copy(), p.name, float(s))
+                best = RayHit(p.focus(o + s * d), p.name, float(s))
         top = float(self.table.center[2])
         if d[2] < -1e-6 and o[2] > top:
             s = (top - o[2]) / d[2]

@@ -27,6 +27,9 @@ from .sensor import SensorModel
 
 SIDES = ("left", "right")
 UPPER_ARM, FOREARM = 0.30, 0.27
+#: a held point's fingertip stops this far short of its target, along the finger (the paper's
+#: pointing focus distance: a ``point`` at a target puts the paper's focus on it)
+FOCUS = 0.12
 #: body-frame joint offsets (forward, left, up) from the spine base
 _BODY = {
     "spine_base": (0.0, 0.0, 0.0), "spine_mid": (-0.02, 0.0, 0.30), "neck": (-0.04, 0.0, 0.56),
@@ -269,20 +272,39 @@ class SimulatedInstructor:
         other = "right" if s == "left" else "left"
         self._move(other, a.start, self._rest(other, a.start + 0.8))
 
-    def _point_key(self, s: str, t: float, target: np.ndarray, focus: float = 0.12) -> HandKey:
-        sgn = 1.0 if s == "left" else -1.0
+    def _point_dir(self, s: str, t: float, target: np.ndarray) -> np.ndarray:
+        """The finger's direction when hand ``s`` holds a point at ``target`` at ``t``."""
         sh = self.body_point(t, _BODY[f"shoulder_{s}"])
-        _, f, l = self.body_axes(t)
+        _, f, _ = self.body_axes(t)
         d = _unit(target - (sh + np.array([0, 0, -0.05])))
         # keep the finger from pointing straight down: a forearm cannot
         if d[2] < -0.75:
             h = _unit(d[:2]) if np.linalg.norm(d[:2]) > 1e-6 else f[:2]
             d = _unit(np.array([h[0] * 0.66, h[1] * 0.66, -0.75]))
+        return d
+
+    def _point_key(self, s: str, t: float, target: np.ndarray, focus: float = FOCUS) -> HandKey:
+        sgn = 1.0 if s == "left" else -1.0
+        _, _, l = self.body_axes(t)
+        d = self._point_dir(s, t, target)
         palm = _unit(np.array([0, 0, -1.0]) - 0.35 * sgn * l)
         pose = POSES["point"]
         tip = target - focus * d
         wrist, fwd = aim_hand(pose, s, tip, d, palm)
         return HandKey(t, wrist, fwd, palm, pose)
+
+    def pointed_at(self, s: str, t: float, target: np.ndarray) -> np.ndarray:
+        """What hand ``s`` points at when it holds a point at ``target`` at ``t`` (the truth of the
+        object shot): where the held finger's ray (its fingertip ``FOCUS`` short of ``target``,
+        through it) meets the scenario's props or the table top, a prop's centre when it fits an
+        object shot (:meth:`~stargazer.robot.scene.Prop.focus`); ``target`` when the ray meets
+        nothing.  A target named by a prop is met at that prop; a point in the air above the bench
+        is not what a viewer sees pointed at, the bench or the thing under the finger's ray is."""
+        from ..cues.detect_pointing import ray_focus
+
+        d = self._point_dir(s, t, target)
+        point, _ = ray_focus(target - FOCUS * d, None, self.scenario.scene, direction=d)
+        return np.asarray(target, float).copy() if point is None else point
 
     def _do_point(self, a) -> None:
         s = a.args["hand"]
@@ -292,7 +314,8 @@ class SimulatedInstructor:
         self.tremor[s].append((a.onset, release, 0.003, 1.0))
         self._hold(s, max(a.onset, release))
         self.hands[s].add(self._rest(s, a.end + 0.3))
-        target = a.args["target"].copy()
+        # the held point's, for the whole gesture (reaching in and pulling back too)
+        target = self.pointed_at(s, a.onset, a.args["target"])
         self._targets.append((a.start, a.end + 0.3, s, lambda t, p=target: p))
         occ = float(a.args.get("occlude", 0.0) or 0.0)
         if occ > 0:  # the wrist hidden (a sleeve, the other arm) in the middle of the held point
@@ -315,8 +338,12 @@ class SimulatedInstructor:
         self.tremor[s].append((a.onset, t_sweep, 0.003, 1.0))
         self.hands[s].add(self._rest(s, a.end + 0.3))
         p0, p1, ts = a.args["from"].copy(), a.args["to"].copy(), float(a.args["sweep_time"])
-        self._targets.append((a.start, a.end + 0.3, s,
-                              lambda t: p0 + min(1.0, max(0.0, (t - t_sweep) / max(ts, 1e-6))) * (p1 - p0)))
+
+        def swept(t: float) -> np.ndarray:  # what the finger points at as it sweeps from p0 to p1
+            u = min(1.0, max(0.0, (t - t_sweep) / max(ts, 1e-6)))
+            return self.pointed_at(s, min(max(t, t_sweep), t_sweep + ts), p0 + u * (p1 - p0))
+
+        self._targets.append((a.start, a.end + 0.3, s, swept))
 
     def _do_present_two_hands(self, a) -> None:
         c = a.args["target"]
