@@ -35,8 +35,21 @@ def test_shipped_weights_meet_target_on_dataset(clf, data):
 def test_stored_cross_validation_meets_target(clf):
     cv = clf.info["cv"]["shuffled"]["at_threshold"]
     assert cv["precision"] >= 0.97 and cv["recall"] >= 0.95
-    assert clf.info["rows"] == 4101
+    assert clf.info["rows"] == 4101 + clf.info["extra"]["hard_cases.csv"]
     assert 0.5 <= clf.threshold <= 0.99
+    # the real landmarks alone, out of fold, still meet the targets beside the hard negatives
+    real = clf.info["cv_extra"]["shuffled"]["pointing.csv"]
+    assert real["precision"] >= 0.97 and real["recall"] >= 0.95
+
+
+def test_working_hands_with_the_index_out_are_not_pointing(clf):
+    """#14's hard negatives, freshly drawn (another seed than the training file's): the index out,
+    another finger at most half curled.  The classifier before them called 40 % of such hands
+    pointing (false object shots for up to 2.2 s in hmd, skateboard, corners)."""
+    from stargazer.cues.hard_cases import hard_negatives
+
+    p = clf.confidence_batch(hard_negatives(300, seed=1))
+    assert (p >= clf.threshold).mean() <= 0.05
 
 
 def test_pixels_are_normalised_like_the_dataset(clf, data):
@@ -94,7 +107,7 @@ def test_training_is_reproducible_on_a_subset(tmp_path, data):
     pytest.importorskip("torch")
     from stargazer.cues.train_pointing import fit, train_pointing
 
-    kw = dict(folds=2, seed=3, clustered=False, progress=None, rows=300, epochs=15, batch=32)
+    kw = dict(folds=2, seed=3, clustered=False, progress=None, rows=300, epochs=15, batch=32, extra=())
     r1 = train_pointing(CSV, tmp_path / "a.npz", **kw)
     r2 = train_pointing(CSV, tmp_path / "b.npz", **kw)
     a, b = PointingClassifier.load(tmp_path / "a.npz"), PointingClassifier.load(tmp_path / "b.npz")

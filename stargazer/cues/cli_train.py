@@ -28,8 +28,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--epochs", type=int, default=80)
     p.add_argument("--no-clustered", action="store_true", help="skip the stricter clustered-fold estimate")
     p.add_argument("--rows", type=int, metavar="N", help="train on a stratified subset of N rows (quick checks)")
-    p.add_argument("--no-hard-negatives", action="store_true",
-                   help="train on --csv alone, without the bundled hard negatives (hard_negatives.csv)")
+    p.add_argument("--no-hard-cases", action="store_true",
+                   help="train on --csv alone, without the bundled hard cases (hard_cases.csv)")
     p.add_argument("--json", metavar="PATH", help="also write the report as JSON")
     s = sub.add_parser("speech", help="train the speech-intent head on sentence embeddings")
     s.add_argument("--data", metavar="TSV", help="training sentences (default: stargazer/cues/models/speech_train.tsv)")
@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import UserError
 
     if args.model == "pointing":
-        from .train_pointing import DEFAULT_CSV, HARD_NEGATIVES_CSV, train_pointing
+        from .train_pointing import DEFAULT_CSV, HARD_CASES_CSV, train_pointing
         from .pointing import DEFAULT_WEIGHTS
 
         if args.folds < 2:
@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
             raise UserError(f"--epochs must be at least 1, got {args.epochs}")
         report = train_pointing(args.csv or DEFAULT_CSV, args.out or DEFAULT_WEIGHTS, folds=args.folds, seed=args.seed,
                                 clustered=not args.no_clustered, epochs=args.epochs, progress=_progress,
-                                rows=args.rows, extra=() if args.no_hard_negatives else (HARD_NEGATIVES_CSV,))
+                                rows=args.rows, extra=() if args.no_hard_cases else (HARD_CASES_CSV,))
         cv = report["cv"]["shuffled"]["at_threshold"]
         _progress(f"stratified shuffled {args.folds}-fold CV at threshold {report['threshold']:.2f}: "
                   f"precision {cv['precision']:.3f}, recall {cv['recall']:.3f} ({report['threshold_reason']})")

@@ -34,9 +34,9 @@ from .pointing import N_FEATURES, DEFAULT_WEIGHTS, PointingClassifier, features,
 
 #: 4,101 real MediaPipe hand-landmark samples (Apache-2.0 public gesture data; licence beside it)
 DEFAULT_CSV = Path(__file__).resolve().parent / "data" / "hand_landmarks" / "pointing.csv"
-#: 800 hard negatives (issue #14): working hands with the index out and another finger at most half
-#: curled, from the parametric hand seen by the gesture webcam (``make_hard_negatives.py`` beside it)
-HARD_NEGATIVES_CSV = DEFAULT_CSV.with_name("hard_negatives.csv")
+#: hard cases (issue #14): 800 working hands with the index out and another finger less than half
+#: curled (not pointing), 300 loosely curled points, from the parametric hand seen by the gesture webcam (:mod:`stargazer.cues.hard_cases`)
+HARD_CASES_CSV = DEFAULT_CSV.with_name("hard_cases.csv")
 TARGET_PRECISION = 0.97
 TARGET_RECALL = 0.95
 PAPER_THRESHOLD = 0.85
@@ -185,10 +185,10 @@ def cross_validate(Xn: np.ndarray, y: np.ndarray, fold: np.ndarray, progress: Ca
 
 def train_pointing(csv_path: str | Path = DEFAULT_CSV, out_path: str | Path | None = DEFAULT_WEIGHTS, *, folds: int = 5,
                    seed: int = 0, clustered: bool = True, progress: Callable[[str], None] | None = print,
-                   rows: int | None = None, extra: tuple[str | Path, ...] = (HARD_NEGATIVES_CSV,), **fit_kw) -> dict:
+                   rows: int | None = None, extra: tuple[str | Path, ...] = (HARD_CASES_CSV,), **fit_kw) -> dict:
     """Cross-validate, choose the threshold, train on all rows and (if ``out_path``) save.
 
-    ``extra``: more labelled CSVs trained on beside ``csv_path`` (by default the hard negatives),
+    ``extra``: more labelled CSVs trained on beside ``csv_path`` (by default the hard cases),
     in the same folds; the report gives each one's out-of-fold figures too (``cv_extra``).
     Returns a report dict (also stored as the weights' ``info``).  ``rows`` trains on a
     stratified subset of ``csv_path`` (tests use it to stay fast).
