@@ -35,7 +35,7 @@ def test_shipped_weights_meet_target_on_dataset(clf, data):
 def test_stored_cross_validation_meets_target(clf):
     cv = clf.info["cv"]["shuffled"]["at_threshold"]
     assert cv["precision"] >= 0.97 and cv["recall"] >= 0.95
-    assert clf.info["rows"] == 4101 + clf.info["extra"]["hard_cases.csv"]
+    assert clf.info["rows"] == 4101 + clf.info["extra"]["hard_cases.csv"] == 4101 + 1100
     assert 0.5 <= clf.threshold <= 0.99
     # the real landmarks alone, out of fold, still meet the targets beside the hard negatives
     real = clf.info["cv_extra"]["shuffled"]["pointing.csv"]
@@ -50,6 +50,9 @@ def test_working_hands_with_the_index_out_are_not_pointing(clf):
 
     p = clf.confidence_batch(hard_negatives(300, seed=1))
     assert (p >= clf.threshold).mean() <= 0.05
+    # and points whose other fingers are curled only just past the definition's 0.6 stay points
+    p = clf.confidence_batch(hard_negatives(200, seed=2, pointing=True))
+    assert (p >= clf.threshold).mean() >= 0.9
 
 
 def test_pixels_are_normalised_like_the_dataset(clf, data):

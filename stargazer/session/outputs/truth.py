@@ -12,8 +12,8 @@ subject moved by the anchors' sensing error: ``subject + mean(true anchors) - me
 anchors)``.  Props and fixed points are where they are; other points are not scored.
 
 ``pointing_focus`` is scored against what the finger truly points at: the truth's
-``targets[side]`` (a simulated instructor's ``point``/``sweep`` target, for the whole gesture:
-reaching in and pulling back too), else the ray of the true wrist -> tip meeting the scene's props
+``targets[side]`` (what a simulated instructor's held ``point``/``sweep`` ray meets, for the whole
+gesture: reaching in and pulling back too; ``SimulatedInstructor.pointed_at``), else the ray of the true wrist -> tip meeting the scene's props
 or the table (``scene``, the scenario's; default the bare table), whatever the detector's
 ``pointing.focus`` mode.  So the paper's point in the air scores as far
 from the pointed-at thing as it is::
