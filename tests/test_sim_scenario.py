@@ -180,7 +180,9 @@ def test_a_point_can_hide_its_wrist_from_the_skeleton(tmp_path):
     frames = sim.sense(4.0)
     assert all(("wrist_right" in f.joints) == (not t0 <= f.t < t1) for f in frames)
     assert all("hand_tip_right" in f.joints for f in frames)
-    assert sim.truth(0.5 * (t0 + t1)).targets["right"].tolist() == pytest.approx([1.2, 0.2, 0.03])
+    # what it points at: the table where the finger's ray through [1.2, 0.2, 0.03] meets it (#14)
+    target = sim.truth(0.5 * (t0 + t1)).targets["right"]
+    assert target[2] == pytest.approx(0.0, abs=1e-9) and np.linalg.norm(target[:2] - [1.2, 0.2]) < 0.06
 
 
 def test_looking_at_the_camera_looks_at_where_the_camera_is(tmp_path):
