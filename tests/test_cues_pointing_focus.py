@@ -176,3 +176,29 @@ def test_a_touching_fingertip_points_into_the_prop_only_once_the_hand_holds_stil
         tip = np.array([1.29, 0.0 + 0.012 * k, 0.02])  # 0.36 m/s along the base, 1 cm above it
         moving.update(k / 30, "right", tip, tip + np.array([0.12, 0.0, 0.10]))
     assert moving.prop != "base"
+
+
+def test_the_aim_follows_a_sweep_across_and_holds_while_the_hand_withdraws():
+    """The truck's subject (``aim``, the paper's point) moves with a finger sweeping across the
+    bench, and stays where the sweep ended while the hand pulls back along its finger (#14)."""
+    f = PointingFocus(SCENE, smooth_s=0.0)
+    d = np.array([-0.8, 0.0, -0.6])  # the finger points forward and down
+    tip, t, dt = np.array([1.40, 0.25, 0.15]), 0.0, 1 / 30
+    aims = []
+    for _ in range(45):  # across at 0.25 m/s, perpendicular to the finger
+        f.update(t, "right", tip, tip - 0.15 * d)
+        aims.append(f.aim.copy())
+        tip, t = tip + np.array([0.0, -0.25 * dt, 0.0]), t + dt
+    np.testing.assert_allclose(aims[-1], tip + np.array([0.0, 0.25 * dt, 0.0]) + 0.12 * d, atol=1e-9)
+    end = aims[-1]
+    for k in range(20):  # withdrawing at 0.5 m/s, back along the finger and turning up (the pose relaxes)
+        tip, t = tip - 0.5 * dt * d, t + dt
+        wrist = tip - 0.15 * (d + np.array([0.0, 0.0, 0.08 * k]))
+        f.update(t, "right", tip, wrist)
+        if k >= 3:  # 0.1 s of it tells a withdrawal
+            np.testing.assert_allclose(f.aim, end, atol=0.05)
+    assert np.linalg.norm(f.aim - end) < 0.05 < np.linalg.norm(tip + 0.12 * d - end)
+    for _ in range(10):  # reaching forward again: the aim follows the finger once more
+        tip, t = tip + 0.4 * dt * d, t + dt
+        f.update(t, "right", tip, tip - 0.15 * d)
+    np.testing.assert_allclose(f.aim, tip + 0.12 * d, atol=1e-9)

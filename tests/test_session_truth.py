@@ -1,5 +1,7 @@
 """Scoring the camera against where the subject really is (stargazer.session.outputs.truth)."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -75,3 +77,15 @@ def test_targets_are_truth_only():
     assert "targets" not in s.to_dict()  # the network schema has no such field
     back = InstructorState.from_dict(s.to_dict(targets=True))
     np.testing.assert_allclose(back.targets["right"], [1.2, 0.1, 0.03])
+
+
+def test_the_truck_is_scored_against_what_the_sweeping_finger_points_at():
+    """``pointing_aim`` (the truck): the truth's sweep target where it has one, with the shot's
+    offset; without one, the fingertip's sensing error as before (#14)."""
+    target = np.array([1.22, -0.1, 0.03])
+    truth = dataclasses.replace(_truth(), targets={"right": target})
+    aim = R + ERR + [-0.12, 0, 0]
+    cues = _cues(fingertip_right=R + ERR, pointing_aim=aim)
+    off = np.array([0.0, 0.0, -0.1])
+    np.testing.assert_allclose(true_subject(_req(aim + off, "point:pointing_aim"), cues, truth), target + off)
+    np.testing.assert_allclose(true_subject(_req(aim, "point:pointing_aim"), cues, _truth()), R + [-0.12, 0, 0])

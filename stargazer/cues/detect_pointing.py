@@ -99,8 +99,11 @@ class PointingFocus:
         self._tips: deque = deque()
         self._still = False  # a focus was found while the fingertip held still
         self._cand: tuple[str | None, float] | None = None  # another prop the ray is on, since
-        #: the paper's point (``distance`` beyond the tip), updated every frame (the truck follows it)
+        #: the paper's point (``distance`` beyond the tip), updated every frame (the truck follows
+        #: it), and held while the hand withdraws (:meth:`_pulling_back`)
         self.aim: np.ndarray | None = None
+        self._held_aim: np.ndarray | None = None
+        self._back: np.ndarray | None = None
 
     def _tip_speed(self, t: float, tip) -> float | None:
         """The fingertip's speed over the last 0.1 s (m/s), None before 0.05 s of it is seen."""
@@ -110,6 +113,24 @@ class PointingFocus:
             tr.popleft()
         span = tr[-1][0] - tr[0][0]
         return float(np.linalg.norm(tr[-1][1] - tr[0][1])) / span if span >= 0.05 else None
+
+    def _pulling_back(self) -> bool:
+        """Whether the hand is withdrawing: from when its fingertip moves back along the finger
+        faster than ``still_speed`` (over the last 0.1 s) until it moves forward along that same
+        direction as fast again (or the point ends).  Its aim would fly back with the hand, and
+        that is not where it pointed, so :attr:`aim` holds meanwhile (#14: at the end of a
+        sweep the truck had followed the hand back, 17-27 % of width off the sweep's end)."""
+        tr = self._tips
+        span = tr[-1][0] - tr[0][0] if tr else 0.0
+        if span < 0.05 or self.direction is None:
+            return self._back is not None
+        d = self.direction if self._back is None else self._back
+        along = float(np.dot(tr[-1][1] - tr[0][1], d)) / span
+        if self._back is None and -along > self.still_speed:
+            self._back = d.copy()  # the finger's direction as the pull-back began (the pose then changes)
+        elif self._back is not None and along > self.still_speed:
+            self._back = None
+        return self._back is not None
 
     def update(self, t: float, side: str | None, tip, wrist) -> np.ndarray | None:
         """The focus at ``t`` for the pointing ``side`` (None: nobody points, which resets)."""
@@ -136,8 +157,11 @@ class PointingFocus:
                 return self.point
             self.point, self.prop = None, None
             return None
-        self.aim = pointing_focus(tip, np.asarray(tip, float) - self.direction, self.distance)
         speed = self._tip_speed(t, tip)
+        aim = pointing_focus(tip, np.asarray(tip, float) - self.direction, self.distance)
+        if self._pulling_back() and self._held_aim is not None:
+            aim = self._held_aim  # the hand withdraws: its aim stays where it pointed
+        self.aim = self._held_aim = aim
         moving = speed is not None and speed > self.still_speed
         resting = speed is not None and not moving  # known to hold still
         if self.mode == "ray" and moving and self._still:

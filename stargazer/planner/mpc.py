@@ -109,8 +109,16 @@ class PlannerConfig:
     wrist_min: float = 0.35
     #: fraction of the smoother's (camera-scaled) velocity limits the plan may use
     velocity_fraction: float = 0.9
-    #: fraction of the smoother's acceleration limits the plan may use (second differences; 0 = no bound)
-    acceleration_fraction: float = 0.8
+    #: fraction of the smoother's acceleration limits the plan may use (second differences; 0 = no bound).
+    #: 0.48 of the camera scale's 0.5 (robot/smoother.py ``CAMERA_SCALE``) is 0.24 of the arm's
+    #: published limits: what tracking used before #14 (0.8 x 0.3)
+    acceleration_fraction: float = 0.48
+    #: for ``cut_s`` after the request's shot changes (a cut to another subject), the plan may
+    #: use this fraction instead: 0.4 of the published limits (#14: the slow settles were cuts
+    #: across the bench, bound by acceleration at 0.24; a second's burst at 0.4 shortens them by
+    #: about a fifth, while tracking keeps its gentler bound and its jerk)
+    cut_acceleration_fraction: float = 0.8
+    cut_s: float = 1.0
     #: velocity decay per step of the fallback plan
     fallback_decay: float = 0.6
     #: how old (s) the request's subject position is when the plan starts (the sensing stack's
@@ -118,6 +126,14 @@ class PlannerConfig:
     #: subject's velocity is carried over that time too, so the camera aims where the subject is
     #: when it gets there (latency-compensated prediction; 0 = none)
     latency: float = 0.0
+    #: a truck (``CameraRequest.movement == "truck"``: a finger sweeping at a steady speed):
+    #: the smoothness term penalises the camera's velocity *relative to the subject's* (the
+    #: camera is meant to move with it) instead of its absolute velocity, and the sweep's
+    #: velocity is carried over ``truck_latency`` (s) of sensing too (#14: the truck trailed
+    #: the finger by 3-10 % of width, the sensing latency and the pull of an absolute
+    #: velocity penalty).  False: a truck is planned like any tracked subject
+    truck_follow: bool = True
+    truck_latency: float = 0.05
     #: weight of the orbit reference term (used when movement == "orbit")
     orbit_weight: float = 20.0
     level_weight: float = 50.0
@@ -249,6 +265,9 @@ class CameraPlanner:
             q = np.clip(np.asarray(q, float), self.limits.lower, self.limits.upper)
             self._prev = np.tile(q, (self.config.horizon + 1, 1))
         self._orbit_starts.clear()
+        #: the last request's shot, and when it changed (a cut: :attr:`PlannerConfig.cut_s`)
+        self._shot: str | None = None
+        self._cut_t = -math.inf
 
     def fail_next(self, n: int = 1) -> None:
         """Test hook: make the next ``n`` solves fail as if the solver had timed out."""
@@ -265,6 +284,9 @@ class CameraPlanner:
         if self._prev is None:
             self._prev = np.tile(q0, (N + 1, 1))
         warm = self._shifted(q0)
+        if req.shot != self._shot:
+            self._shot, self._cut_t = req.shot, float(inp.t) if self._shot is not None else -math.inf
+        self._lbg, self._ubg = self._gbounds[int(float(inp.t) - self._cut_t < cfg.cut_s)]
         t_start = time.perf_counter()
         status = "ok"
         sol_q = None
@@ -330,7 +352,7 @@ class CameraPlanner:
         q2 = sol_q[2] if N >= 2 else sol_q[1] + (sol_q[1] - sol_q[0])
         dq1 = np.clip((q2 - sol_q[0]) / (2 * dt), -vmax, vmax)
         T1 = self.kin.camera_pose(q1)
-        subj = np.asarray(req.subject, float) + np.asarray(req.subject_velocity, float) * self.prediction_leads(req.prediction_tau)[0]
+        subj = np.asarray(req.subject, float) + np.asarray(req.subject_velocity, float) * self._leads(req)[0]
         if req.movement == "orbit" and req.orbit is not None:
             subj = np.asarray(req.orbit.center, float)
         fe = framing_error(T1, req, subject=subj)
@@ -346,17 +368,25 @@ class CameraPlanner:
             camera_position=T1[:3, 3].copy(),
         )
 
-    def prediction_leads(self, tau: float | None = None) -> np.ndarray:
+    def _leads(self, req: CameraRequest) -> np.ndarray:
+        """:meth:`prediction_leads` for ``req``, with a truck's own latency (``truck_latency``)."""
+        cfg = self.config
+        if req.movement == "truck" and cfg.truck_follow:
+            return self.prediction_leads(req.prediction_tau, latency=max(float(cfg.latency), float(cfg.truck_latency)))
+        return self.prediction_leads(req.prediction_tau)
+
+    def prediction_leads(self, tau: float | None = None, latency: float | None = None) -> np.ndarray:
         """How far (s) along its measured velocity the subject is predicted at steps 1..N.
 
-        Constant velocity (``k * dt + latency``, :attr:`PlannerConfig.latency`) when ``tau``
+        Constant velocity (``k * dt + latency``; ``latency`` defaults to :attr:`PlannerConfig.latency`) when ``tau``
         (``CameraRequest.prediction_tau``) is None; otherwise the velocity decays with that
         time constant, ``tau (1 - exp(-(k dt + latency) / tau))``, and ``tau = 0`` predicts no
         motion.  Hands move in short reaches, and a
         velocity estimated from noisy frames says little about where they are a second later.
         """
         cfg = self.config
-        k = np.arange(1, cfg.horizon + 1) * cfg.dt + max(float(cfg.latency), 0.0)
+        lat = cfg.latency if latency is None else latency
+        k = np.arange(1, cfg.horizon + 1) * cfg.dt + max(float(lat), 0.0)
         if tau is None or not math.isfinite(tau):
             return k
         if tau <= 0:
@@ -454,7 +484,7 @@ class CameraPlanner:
         for name, size in [
             ("q0", 7), ("dq0", 7), ("s", 3), ("vs", 3), ("lead", N), ("D", 1), ("dcam", 3), ("sinp", 1), ("look", 2),
             ("w_smooth", 1), ("w_dist", 1), ("w_pitch", 1), ("w_orient", 1), ("w_frame", 1), ("w_level", 1),
-            ("w_ref", 1), ("ref", 3 * N), ("spheres", 4 * K), ("table_z", 1), ("x0", 3), ("vc0", 3),
+            ("w_ref", 1), ("ref", 3 * N), ("spheres", 4 * K), ("table_z", 1), ("x0", 3), ("vc0", 3), ("vref", 3),
         ]:
             P.add(name, size)
         self._P = P
@@ -496,8 +526,9 @@ class CameraPlanner:
             a = (v - v_prev) / dt
             vc = (x - x_prev) / dt
             ac = (vc - vc_prev) / dt
+            vrel = vc - g("vref")  # the camera's velocity against its reference (0, or a truck's subject)
             smooth = (
-                _S_VEL * ca.sumsqr(vc) + _S_ACC * ca.sumsqr(ac) + _S_QACC * ca.sumsqr(a)
+                _S_VEL * ca.sumsqr(vrel) + _S_ACC * ca.sumsqr(ac) + _S_QACC * ca.sumsqr(a)
                 + _S_QJERK * ca.sumsqr((a - a_prev) / dt) + _S_QVEL * ca.sumsqr(v)
             )
             r = s_k - x
@@ -511,7 +542,7 @@ class CameraPlanner:
             # least-squares residuals of the same terms (Gauss-Newton Hessian for the RTI solver)
             sw = g("w_smooth")
             res += [
-                ca.sqrt(sw * _S_VEL) * vc, ca.sqrt(sw * _S_ACC) * ac, ca.sqrt(sw * _S_QACC) * a,
+                ca.sqrt(sw * _S_VEL) * vrel, ca.sqrt(sw * _S_ACC) * ac, ca.sqrt(sw * _S_QACC) * a,
                 ca.sqrt(sw * _S_QJERK) * (a - a_prev) / dt, ca.sqrt(sw * _S_QVEL) * v,
                 ca.sqrt(g("w_dist") * _S_DIST) * (dist - g("D")),
                 ca.sqrt(g("w_pitch") * _S_PITCH) * (ca.dot(down, u) - g("sinp")),
@@ -566,10 +597,14 @@ class CameraPlanner:
         self._slack_of = np.array(slack_of, dtype=int)
         n_soft = N * K + N + len(msteps)
         vmax = self.limits.velocity * cfg.velocity_fraction * dt
-        amax = self.limits.acceleration * cfg.acceleration_fraction * dt
         na = N if cfg.acceleration_fraction > 0 else 0
-        self._lbg = np.concatenate([np.zeros(n_soft), np.tile(-vmax, N), np.tile(-amax, na)])
-        self._ubg = np.concatenate([np.full(n_soft, np.inf), np.tile(vmax, N), np.tile(amax, na)])
+        #: constraint bounds while tracking [0] and for ``cut_s`` after a cut [1]
+        self._gbounds = []
+        for frac in (cfg.acceleration_fraction, max(cfg.cut_acceleration_fraction, cfg.acceleration_fraction)):
+            amax = self.limits.acceleration * frac * dt
+            self._gbounds.append((np.concatenate([np.zeros(n_soft), np.tile(-vmax, N), np.tile(-amax, na)]),
+                                  np.concatenate([np.full(n_soft, np.inf), np.tile(vmax, N), np.tile(amax, na)])))
+        self._lbg, self._ubg = self._gbounds[0]
         nlp = {"x": ca.vertcat(Q, S), "p": p, "f": J, "g": gvec}
         self._solver = self._make_solver(nlp)
         self._cost_fn = ca.Function("cost", [nlp["x"], p], [J, ca.gradient(J, nlp["x"])], ["x", "p"], ["f", "grad"])
@@ -780,7 +815,9 @@ class CameraPlanner:
             refs = np.concatenate([self.orbit_reference(o, t + k * dt, x0) for k in range(1, N + 1)])
         put("s", subject)
         put("vs", vs if np.all(np.isfinite(vs)) else np.zeros(3))
-        put("lead", self.prediction_leads(req.prediction_tau))
+        put("lead", self._leads(req))
+        trucking = req.movement == "truck" and cfg.truck_follow and req.orbit is None
+        put("vref", vs if trucking and np.all(np.isfinite(vs)) else np.zeros(3))
         put("D", D)
         put("sinp", math.sin(pitch) if pitch is not None else 0.0)
         put("w_smooth", w.smooth)

@@ -72,11 +72,16 @@ BLEND = 0.15
 
 @dataclass(frozen=True)
 class SafetyScale:
-    """How much of the arm's published limits camera work uses."""
+    """How much of the arm's published limits camera work uses.
+
+    This is the envelope Ruckig enforces on every 1 kHz sample (and franky's own Ruckig on the
+    waypoint path, :mod:`.franky_backend`); the planner plans inside it with its own fractions
+    (``PlannerConfig.velocity_fraction``, ``acceleration_fraction``, ``cut_acceleration_fraction``).
+    """
 
     velocity: float = 0.5
-    acceleration: float = 0.3
-    jerk: float = 0.3
+    acceleration: float = 0.5
+    jerk: float = 0.5
     #: rad kept free at each end of every joint's range
     margin: float = 0.02
 
@@ -84,7 +89,12 @@ class SafetyScale:
         return limits.scaled(self.velocity, self.acceleration, self.jerk, margin=self.margin)
 
 
-#: default for camera moves: half speed, 30 % acceleration and jerk, 0.02 rad position margin
+#: default for camera moves: half speed, half the acceleration and jerk, 0.02 rad position margin.
+#: Half of the published acceleration and jerk leaves every joint a factor of 2 below what
+#: libfranka accepts (and the :class:`~stargazer.robot.limits_check.SafetyGate` /
+#: ``LimitMonitor`` check against the published values, not these).  It was 0.3 before #14;
+#: the planner keeps tracking at 0.24 of the published acceleration, as then, and uses up to 0.4
+#: for a second after a cut, which is where the slow settles were (acceleration-bound).
 CAMERA_SCALE = SafetyScale()
 #: use the limits exactly as given
 NO_SCALE = SafetyScale(1.0, 1.0, 1.0, 0.0)

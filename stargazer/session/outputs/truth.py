@@ -16,7 +16,9 @@ anchors)``.  Props and fixed points are where they are; other points are not sco
 reaching in and pulling back too), else the ray of the true wrist -> tip meeting the scene's props
 or the table (``scene``, the scenario's; default the bare table), whatever the detector's
 ``pointing.focus`` mode.  So the paper's point in the air scores as far
-from the pointed-at thing as it is::
+from the pointed-at thing as it is.  ``pointing_aim`` (the truck's subject, the paper's point
+beyond the fingertip) is scored against the same ``targets[side]`` where the truth has it (the
+point of the sweep's trace the finger points at), else as a point on the fingertip::
 
     true_subject(request, cues, truth, scene=scenario.scene)
 """
@@ -56,6 +58,10 @@ def true_subject(request, cues, truth, scene=None) -> np.ndarray | None:
     name = source[len("point:"):]
     if name == "pointing_focus":
         return _true_focus(request, cues, truth, scene)
+    if name == "pointing_aim":  # the truck: what the sweeping finger points at, where it is known
+        aimed = _true_target(request, cues, truth, name)
+        if aimed is not None:
+            return aimed
     names = _anchors(name, cues)
     sensed = [cues.point(n) for n in names]
     real = [truth.joints.get(_JOINT[n]) for n in names]
@@ -72,17 +78,28 @@ def _true_focus(request, cues, truth, scene) -> np.ndarray | None:
     side = cues.value("pointing_side")
     if side not in ("left", "right"):
         return None
-    target = (getattr(truth, "targets", None) or {}).get(side)
-    if target is not None:  # a simulated instructor knows what it points at
-        point = np.asarray(target, float)
-    else:
-        tip, wrist = truth.joints.get(f"hand_tip_{side}"), truth.joints.get(f"wrist_{side}")
-        if tip is None or wrist is None:
-            return None
-        point, _ = ray_focus(tip, wrist, EMPTY_SCENE if scene is None else scene)
-    if point is None:
+    aimed = _true_target(request, cues, truth, "pointing_focus")
+    if aimed is not None:  # a simulated instructor knows what it points at
+        return aimed
+    tip, wrist = truth.joints.get(f"hand_tip_{side}"), truth.joints.get(f"wrist_{side}")
+    if tip is None or wrist is None:
         return None
-    offset = np.asarray(request.subject, float) - np.asarray(cues.point("pointing_focus"), float) \
-        if cues.point("pointing_focus") is not None else np.zeros(3)
+    point, _ = ray_focus(tip, wrist, EMPTY_SCENE if scene is None else scene)
+    return None if point is None else _offset(point, request, cues, "pointing_focus")
+
+
+def _true_target(request, cues, truth, name: str) -> np.ndarray | None:
+    """What the pointing hand truly points at (``truth.targets[side]``, a simulated instructor's
+    ``point``/``sweep`` target), plus the shot's offset from the cue point ``name``; None when
+    the truth does not say."""
+    side = cues.value("pointing_side")
+    target = (getattr(truth, "targets", None) or {}).get(side) if side in ("left", "right") else None
+    return None if target is None else _offset(np.asarray(target, float), request, cues, name)
+
+
+def _offset(point, request, cues, name: str) -> np.ndarray | None:
+    """``point`` moved by the request's offset from the cue point ``name`` (None if not finite)."""
+    offset = np.asarray(request.subject, float) - np.asarray(cues.point(name), float) \
+        if cues.point(name) is not None else np.zeros(3)
     out = point + offset
     return out if np.all(np.isfinite(out)) else None
