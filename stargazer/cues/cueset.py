@@ -55,7 +55,7 @@ POINTS: dict[str, str] = {
                       "the paper's point 0.12 m beyond the fingertip when it meets nothing (detectors.yaml "
                       "pointing.focus)",
     "pointing_aim": "the paper's pointing focus: 0.12 m beyond the pointing fingertip along wrist -> tip, every "
-                    "frame (the truck follows it)",
+                    "frame, held while the hand withdraws along its finger (the truck follows it)",
     "fingertip_left": "left hand tip",
     "fingertip_right": "right hand tip",
     "fingertip_mid": "midpoint of both hand tips (two-hand pointing)",
