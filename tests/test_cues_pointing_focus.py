@@ -202,3 +202,23 @@ def test_the_aim_follows_a_sweep_across_and_holds_while_the_hand_withdraws():
         tip, t = tip + 0.4 * dt * d, t + dt
         f.update(t, "right", tip, tip - 0.15 * d)
     np.testing.assert_allclose(f.aim, tip + 0.12 * d, atol=1e-9)
+
+
+def test_sensor_jitter_while_holding_a_point_never_freezes_the_aim_for_the_sweep_after_it():
+    """6 mm of fingertip jitter on a held point reads about 0.15 m/s over 0.1 s; a hold latched
+    by it would keep the truck on the sweep's start (#14): the sweep across the finger releases
+    it, and the aim follows the finger."""
+    rng = np.random.default_rng(3)
+    d = np.array([-0.8, 0.0, -0.6])
+    tip0, dt = np.array([1.40, 0.25, 0.15]), 1 / 30
+    for seed in range(5):
+        f, t, tip = PointingFocus(SCENE, smooth_s=0.1), 0.0, tip0.copy()
+        for _ in range(40):  # held still, jittering
+            n = rng.normal(0, 0.006, (2, 3))
+            f.update(t, "right", tip + n[0], tip + n[1] - 0.15 * d)
+            t += dt
+        for _ in range(45):  # then across at 0.25 m/s
+            tip, t = tip + np.array([0.0, -0.25 * dt, 0.0]), t + dt
+            n = rng.normal(0, 0.006, (2, 3))
+            f.update(t, "right", tip + n[0], tip + n[1] - 0.15 * d)
+        assert np.linalg.norm(f.aim - (tip + 0.12 * d)) < 0.05, seed

@@ -104,6 +104,7 @@ class PointingFocus:
         self.aim: np.ndarray | None = None
         self._held_aim: np.ndarray | None = None
         self._back: np.ndarray | None = None
+        self._trail: deque = deque()  # the fingertip over the last 0.2 s
 
     def _tip_speed(self, t: float, tip) -> float | None:
         """The fingertip's speed over the last 0.1 s (m/s), None before 0.05 s of it is seen."""
@@ -114,21 +115,29 @@ class PointingFocus:
         span = tr[-1][0] - tr[0][0]
         return float(np.linalg.norm(tr[-1][1] - tr[0][1])) / span if span >= 0.05 else None
 
-    def _pulling_back(self) -> bool:
+    def _pulling_back(self, t: float, tip) -> bool:
         """Whether the hand is withdrawing: from when its fingertip moves back along the finger
-        faster than ``still_speed`` (over the last 0.1 s) until it moves forward along that same
-        direction as fast again (or the point ends).  Its aim would fly back with the hand, and
-        that is not where it pointed, so :attr:`aim` holds meanwhile (#14: at the end of a
-        sweep the truck had followed the hand back, 17-27 % of width off the sweep's end)."""
-        tr = self._tips
-        span = tr[-1][0] - tr[0][0] if tr else 0.0
-        if span < 0.05 or self.direction is None:
+        faster than ``still_speed`` (over the last 0.2 s: sensor jitter over 0.1 s alone reads
+        about that fast) until it moves forward along that same direction as fast again, or
+        moves as fast without going back (a sweep across, a reach elsewhere), or the point ends.
+        Its aim would fly back with the hand, and that is not where it pointed, so :attr:`aim`
+        holds meanwhile (#14: at the end of a sweep the truck had followed the hand back,
+        17-27 % of width off the sweep's end)."""
+        tr = self._trail
+        tr.append((t, np.asarray(tip, float)))
+        while len(tr) > 2 and tr[1][0] <= t - 0.2:
+            tr.popleft()
+        span = tr[-1][0] - tr[0][0]
+        if span < 0.15 or self.direction is None:
             return self._back is not None
         d = self.direction if self._back is None else self._back
-        along = float(np.dot(tr[-1][1] - tr[0][1], d)) / span
+        v = (tr[-1][1] - tr[0][1]) / span
+        along = float(np.dot(v, d))
+        across = float(np.linalg.norm(v - along * d))
         if self._back is None and -along > self.still_speed:
             self._back = d.copy()  # the finger's direction as the pull-back began (the pose then changes)
-        elif self._back is not None and along > self.still_speed:
+        elif self._back is not None and (along > self.still_speed
+                                         or (across > self.still_speed and -along < 0.5 * self.still_speed)):
             self._back = None
         return self._back is not None
 
@@ -159,7 +168,7 @@ class PointingFocus:
             return None
         speed = self._tip_speed(t, tip)
         aim = pointing_focus(tip, np.asarray(tip, float) - self.direction, self.distance)
-        if self._pulling_back() and self._held_aim is not None:
+        if self._pulling_back(t, tip) and self._held_aim is not None:
             aim = self._held_aim  # the hand withdraws: its aim stays where it pointed
         self.aim = self._held_aim = aim
         moving = speed is not None and speed > self.still_speed
