@@ -191,8 +191,10 @@ def test_the_aim_follows_a_sweep_across_and_holds_while_the_hand_withdraws():
         tip, t = tip + np.array([0.0, -0.25 * dt, 0.0]), t + dt
     np.testing.assert_allclose(aims[-1], tip + np.array([0.0, 0.25 * dt, 0.0]) + 0.12 * d, atol=1e-9)
     end = aims[-1]
-    for k in range(20):  # withdrawing at 0.5 m/s, back along the finger and turning up (the pose relaxes)
-        tip, t = tip - 0.5 * dt * d, t + dt
+    side = np.array([0.0, 1.0, 0.0])
+    for k in range(20):  # withdrawing at 0.5 m/s, half back along the finger and half sideways (as the
+        # simulated hand does, cos -0.48), the finger turning up as the pose relaxes
+        tip, t = tip + 0.5 * dt * (-0.5 * d + 0.866 * side), t + dt
         wrist = tip - 0.15 * (d + np.array([0.0, 0.0, 0.08 * k]))
         f.update(t, "right", tip, wrist)
         if k >= 3:  # 0.1 s of it tells a withdrawal

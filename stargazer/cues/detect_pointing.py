@@ -104,6 +104,7 @@ class PointingFocus:
         self.aim: np.ndarray | None = None
         self._held_aim: np.ndarray | None = None
         self._back: np.ndarray | None = None
+        self._back_from: tuple[float, np.ndarray] | None = None
         self._trail: deque = deque()  # the fingertip over the last 0.2 s
 
     def _tip_speed(self, t: float, tip) -> float | None:
@@ -118,8 +119,9 @@ class PointingFocus:
     def _pulling_back(self, t: float, tip) -> bool:
         """Whether the hand is withdrawing: from when its fingertip moves back along the finger
         faster than ``still_speed`` (over the last 0.2 s: sensor jitter over 0.1 s alone reads
-        about that fast) until it moves forward along that same direction as fast again, or
-        moves as fast without going back (a sweep across, a reach elsewhere), or the point ends.
+        about that fast) until it moves forward along that same direction as fast again, or the
+        point ends.  A latch that has not taken the fingertip 3 cm back within 0.3 s was jitter
+        (a withdrawal goes back 5 cm or more in that time) and is let go.
         Its aim would fly back with the hand, and that is not where it pointed, so :attr:`aim`
         holds meanwhile (#14: at the end of a sweep the truck had followed the hand back,
         17-27 % of width off the sweep's end)."""
@@ -133,12 +135,14 @@ class PointingFocus:
         d = self.direction if self._back is None else self._back
         v = (tr[-1][1] - tr[0][1]) / span
         along = float(np.dot(v, d))
-        across = float(np.linalg.norm(v - along * d))
         if self._back is None and -along > self.still_speed:
             self._back = d.copy()  # the finger's direction as the pull-back began (the pose then changes)
-        elif self._back is not None and (along > self.still_speed
-                                         or (across > self.still_speed and -along < 0.5 * self.still_speed)):
-            self._back = None
+            self._back_from = (t, tr[-1][1].copy())
+        elif self._back is not None:
+            t0, p0 = self._back_from
+            gone = -float(np.dot(tr[-1][1] - p0, self._back))
+            if along > self.still_speed or (t - t0 >= 0.3 and gone < 0.03):
+                self._back = None
         return self._back is not None
 
     def update(self, t: float, side: str | None, tip, wrist) -> np.ndarray | None:
