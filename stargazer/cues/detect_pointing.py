@@ -106,6 +106,7 @@ class PointingFocus:
         self._back: np.ndarray | None = None
         self._back_from: tuple[float, np.ndarray] | None = None
         self._trail: deque = deque()  # the fingertip over the last 0.2 s
+        self._aims: deque = deque()  # and the aim over the same frames
 
     def _tip_speed(self, t: float, tip) -> float | None:
         """The fingertip's speed over the last 0.1 s (m/s), None before 0.05 s of it is seen."""
@@ -138,6 +139,8 @@ class PointingFocus:
         if self._back is None and -along > self.still_speed:
             self._back = d.copy()  # the finger's direction as the pull-back began (the pose then changes)
             self._back_from = (t, tr[-1][1].copy())
+            if self._aims:  # hold the aim from before the withdrawal: the window's first one
+                self._held_aim = self._aims[0][1].copy()
         elif self._back is not None:
             t0, p0 = self._back_from
             gone = -float(np.dot(tr[-1][1] - p0, self._back))
@@ -175,6 +178,10 @@ class PointingFocus:
         if self._pulling_back(t, tip) and self._held_aim is not None:
             aim = self._held_aim  # the hand withdraws: its aim stays where it pointed
         self.aim = self._held_aim = aim
+        if aim is not None:
+            self._aims.append((t, aim.copy()))
+        while self._aims and self._trail and self._aims[0][0] < self._trail[0][0] - 1e-9:
+            self._aims.popleft()
         moving = speed is not None and speed > self.still_speed
         resting = speed is not None and not moving  # known to hold still
         if self.mode == "ray" and moving and self._still:
