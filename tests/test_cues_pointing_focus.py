@@ -223,3 +223,51 @@ def test_a_prop_wider_than_an_object_shot_is_framed_where_the_ray_meets_it():
     assert name == "deck" and deck.extent > 0.25
     np.testing.assert_allclose(point, target, atol=1e-6)  # its end, not its middle
     assert np.linalg.norm(point - deck.center) > 0.2
+
+
+def test_the_aim_follows_a_sweep_across_and_holds_while_the_hand_withdraws():
+    """The truck's subject (``aim``, the paper's point) moves with a finger sweeping across the
+    bench, and stays where the sweep ended while the hand pulls back along its finger (#14)."""
+    f = PointingFocus(SCENE, smooth_s=0.0)
+    d = np.array([-0.8, 0.0, -0.6])  # the finger points forward and down
+    tip, t, dt = np.array([1.40, 0.25, 0.15]), 0.0, 1 / 30
+    aims = []
+    for _ in range(45):  # across at 0.25 m/s, perpendicular to the finger
+        f.update(t, "right", tip, tip - 0.15 * d)
+        aims.append(f.aim.copy())
+        tip, t = tip + np.array([0.0, -0.25 * dt, 0.0]), t + dt
+    np.testing.assert_allclose(aims[-1], tip + np.array([0.0, 0.25 * dt, 0.0]) + 0.12 * d, atol=1e-9)
+    end = aims[-1]
+    side = np.array([0.0, 1.0, 0.0])
+    for k in range(20):  # withdrawing at 0.5 m/s, half back along the finger and half sideways (as the
+        # simulated hand does, cos -0.48), the finger turning up as the pose relaxes
+        tip, t = tip + 0.5 * dt * (-0.5 * d + 0.866 * side), t + dt
+        wrist = tip - 0.15 * (d + np.array([0.0, 0.0, 0.08 * k]))
+        f.update(t, "right", tip, wrist)
+        if k >= 3:  # 0.1 s of it tells a withdrawal
+            np.testing.assert_allclose(f.aim, end, atol=0.05)
+    assert np.linalg.norm(f.aim - end) < 0.05 < np.linalg.norm(tip + 0.12 * d - end)
+    for _ in range(10):  # reaching forward again: the aim follows the finger once more
+        tip, t = tip + 0.4 * dt * d, t + dt
+        f.update(t, "right", tip, tip - 0.15 * d)
+    np.testing.assert_allclose(f.aim, tip + 0.12 * d, atol=1e-9)
+
+
+def test_sensor_jitter_while_holding_a_point_never_freezes_the_aim_for_the_sweep_after_it():
+    """6 mm of fingertip jitter on a held point reads about 0.15 m/s over 0.1 s; a hold latched
+    by it would keep the truck on the sweep's start (#14): the sweep across the finger releases
+    it, and the aim follows the finger."""
+    rng = np.random.default_rng(3)
+    d = np.array([-0.8, 0.0, -0.6])
+    tip0, dt = np.array([1.40, 0.25, 0.15]), 1 / 30
+    for seed in range(5):
+        f, t, tip = PointingFocus(SCENE, smooth_s=0.1), 0.0, tip0.copy()
+        for _ in range(40):  # held still, jittering
+            n = rng.normal(0, 0.006, (2, 3))
+            f.update(t, "right", tip + n[0], tip + n[1] - 0.15 * d)
+            t += dt
+        for _ in range(45):  # then across at 0.25 m/s
+            tip, t = tip + np.array([0.0, -0.25 * dt, 0.0]), t + dt
+            n = rng.normal(0, 0.006, (2, 3))
+            f.update(t, "right", tip + n[0], tip + n[1] - 0.15 * d)
+        assert np.linalg.norm(f.aim - (tip + 0.12 * d)) < 0.05, seed

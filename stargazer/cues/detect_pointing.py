@@ -107,8 +107,14 @@ class PointingFocus:
         self._still = False  # a focus was found while the fingertip held still
         self._cand: tuple[str | None, float] | None = None  # another prop the ray is on, since
         self._held: np.ndarray | None = None  # the finger's direction when the hand last held still
-        #: the paper's point (``distance`` beyond the tip), updated every frame (the truck follows it)
+        #: the paper's point (``distance`` beyond the tip), updated every frame (the truck follows
+        #: it), and held while the hand withdraws (:meth:`_pulling_back`)
         self.aim: np.ndarray | None = None
+        self._held_aim: np.ndarray | None = None
+        self._back: np.ndarray | None = None
+        self._back_from: tuple[float, np.ndarray] | None = None
+        self._trail: deque = deque()  # the fingertip over the last 0.2 s
+        self._aims: deque = deque()  # and the aim over the same frames
 
     def _tip_speed(self, t: float, tip) -> float | None:
         """The fingertip's speed over the last 0.1 s (m/s), None before 0.05 s of it is seen."""
@@ -130,6 +136,37 @@ class PointingFocus:
         if h < 1e-6 or abs(float(move[2])) > self.max_vertical * h:
             return False
         return fn < 1e-6 or abs(float(f @ move[:2])) / (fn * h) <= self.max_along
+
+    def _pulling_back(self, t: float, tip) -> bool:
+        """Whether the hand is withdrawing: from when its fingertip moves back along the finger
+        faster than ``still_speed`` (over the last 0.2 s: sensor jitter over 0.1 s alone reads
+        about that fast) until it moves forward along that same direction as fast again, or the
+        point ends.  A latch that has not taken the fingertip 3 cm back within 0.3 s was jitter
+        (a withdrawal goes back 5 cm or more in that time) and is let go.
+        Its aim would fly back with the hand, and that is not where it pointed, so :attr:`aim`
+        holds meanwhile (#14: at the end of a sweep the truck had followed the hand back,
+        17-27 % of width off the sweep's end)."""
+        tr = self._trail
+        tr.append((t, np.asarray(tip, float)))
+        while len(tr) > 2 and tr[1][0] <= t - 0.2:
+            tr.popleft()
+        span = tr[-1][0] - tr[0][0]
+        if span < 0.15 or self.direction is None:
+            return self._back is not None
+        d = self.direction if self._back is None else self._back
+        v = (tr[-1][1] - tr[0][1]) / span
+        along = float(np.dot(v, d))
+        if self._back is None and -along > self.still_speed:
+            self._back = d.copy()  # the finger's direction as the pull-back began (the pose then changes)
+            self._back_from = (t, tr[-1][1].copy())
+            if self._aims:  # hold the aim from before the withdrawal: the window's first one
+                self._held_aim = self._aims[0][1].copy()
+        elif self._back is not None:
+            t0, p0 = self._back_from
+            gone = -float(np.dot(tr[-1][1] - p0, self._back))
+            if along > self.still_speed or (t - t0 >= 0.3 and gone < 0.03):
+                self._back = None
+        return self._back is not None
 
     def update(self, t: float, side: str | None, tip, wrist) -> np.ndarray | None:
         """The focus at ``t`` for the pointing ``side`` (None: nobody points, which resets)."""
@@ -156,8 +193,15 @@ class PointingFocus:
                 return self.point
             self.point, self.prop = None, None
             return None
-        self.aim = pointing_focus(tip, np.asarray(tip, float) - self.direction, self.distance)
         speed = self._tip_speed(t, tip)
+        aim = pointing_focus(tip, np.asarray(tip, float) - self.direction, self.distance)
+        if self._pulling_back(t, tip) and self._held_aim is not None:
+            aim = self._held_aim  # the hand withdraws: its aim stays where it pointed
+        self.aim = self._held_aim = aim
+        if aim is not None:
+            self._aims.append((t, aim.copy()))
+        while self._aims and self._trail and self._aims[0][0] < self._trail[0][0] - 1e-9:
+            self._aims.popleft()
         moving = speed is not None and speed > self.still_speed
         resting = speed is not None and not moving  # known to hold still
         sweeping = moving and self._still and self._across()
