@@ -93,6 +93,7 @@ def test_raw_audio_on_stdin_is_heard_and_sent(closer_wav):
         src.close()
     assert len(heard) == 1 and "closer look" in heard[0].text and out.decode().count("closer look") == 1
     assert IntentClassifier.load_default().classify(heard[0].text) == "tight"
+    assert heard[0].intent == "tight"  # judged in listen over its 40 best transcripts (the default)
 
 
 @pytest.mark.slow
@@ -125,7 +126,9 @@ def test_saying_take_a_closer_look_tightens_a_live_session(tmp_path, closer_wav)
                 k += 1
                 if k == 1:  # the recogniser starts with the take (its start-up is seconds on a loaded machine)
                     said["t"] = session.t_now
-                    said["proc"] = listen("--wav", str(closer_wav), "--to", f"127.0.0.1:{port}")
+                    # text only (--nbest 0): loading the intent classifier in listen takes longer than
+                    # this 10 s take on a loaded machine; the n-best path is the --raw test's
+                    said["proc"] = listen("--wav", str(closer_wav), "--to", f"127.0.0.1:{port}", "--nbest", "0")
                 time.sleep(1 / 30)
 
     th = threading.Thread(target=sensors, daemon=True)

@@ -29,8 +29,10 @@ Decoding (:class:`Decoding`).  Two things were added for #11; the first is on by
 * **n-best transcripts** (``Decoding(nbest=40)``, ``stargazer listen --nbest 40``): the
   utterance also carries pocketsphinx's ``nbest`` best hypotheses, grouped by text and
   weighted by their share of the paths (:attr:`Utterance.alternatives`), and the intent is
-  judged over all of them (:mod:`stargazer.cues.nbest`).  Off by default: it costs one
-  classifier pass per distinct transcript (about 20 for 40 paths, ~0.5 s CPU here).
+  judged over all of them (:mod:`stargazer.cues.nbest`).  ``stargazer listen`` does this by
+  default (``--nbest 40``); ``Decoding`` itself keeps ``nbest=0``, since the judging costs one
+  classifier pass per distinct transcript (about 20 for 40 paths: 92 ms CPU p50 on an idle
+  core, ~0.5 s on a loaded 2-core machine).
 
 ``PREVIOUS`` is the decoding before #11 (LM only, no floor): ``stargazer bench cues`` prints it
 beside ours.

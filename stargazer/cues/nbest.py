@@ -23,8 +23,11 @@ vote of per-hypothesis labels did no better.  The n-best lists mostly differ in 
 words, so they rarely bring back a lost command word.  On the report files, never used for a
 choice (``stargazer bench cues --asr-nbest 40``, 72 clips each): ``speech_unseen.tsv``
 0.847 -> 0.903, wrong cues 7 -> 1; ``speech_fresh.tsv`` 0.653 -> 0.750, wrong cues 12 -> 5.  The cost is one classifier pass per
-distinct transcript (about 20 for 40 paths, ~0.5 s CPU on a loaded 2-core machine), so
-:class:`~stargazer.cues.asr.Decoding` keeps ``nbest=0`` by default.
+distinct transcript (about 20 for 40 paths: 92 ms CPU p50 on an idle core, end of speech ->
+cue 0.68 -> 0.75 s median; ~0.5 s CPU on a loaded 2-core machine).  Since a false zoom is
+worse than a missed one and the wrong cues fell on three of the four files (56 -> 40 in all),
+``stargazer listen`` judges over the 40 best by default; :class:`~stargazer.cues.asr.Decoding`
+keeps ``nbest=0`` (text only) for other callers.
 """
 
 from __future__ import annotations
