@@ -89,3 +89,25 @@ def test_the_truck_is_scored_against_what_the_sweeping_finger_points_at():
     off = np.array([0.0, 0.0, -0.1])
     np.testing.assert_allclose(true_subject(_req(aim + off, "point:pointing_aim"), cues, truth), target + off)
     np.testing.assert_allclose(true_subject(_req(aim, "point:pointing_aim"), cues, _truth()), R + [-0.12, 0, 0])
+    # a sweep's trace, where the truth has one, wins over what its ray meets (the object shot's)
+    trace = np.array([1.18, -0.05, 0.04])
+    truth = dataclasses.replace(_truth(), targets={"right": target, "trace_right": trace})
+    np.testing.assert_allclose(true_subject(_req(aim, "point:pointing_aim"), cues, truth), trace)
+    focus = _cues(fingertip_right=R + ERR, pointing_focus=aim)
+    np.testing.assert_allclose(true_subject(_req(aim, "point:pointing_focus"), focus, truth), target)
+
+
+def test_a_simulated_sweep_gives_its_trace_beside_what_its_ray_meets():
+    from stargazer.sim.instructor import SimulatedInstructor
+    from stargazer.sim.scenario import Scenario
+
+    sc = Scenario.load("lego")
+    sweep = next(a for a in sc.actions if a.kind == "sweep")
+    sim = SimulatedInstructor(sc, seed=0)
+    s = sweep.args["hand"]
+    t_mid = sweep.onset + sweep.args["hold"] + 0.5 * sweep.args["sweep_time"]
+    tg = sim.truth(t_mid).targets
+    mid = 0.5 * (sweep.args["from"] + sweep.args["to"])
+    np.testing.assert_allclose(tg[f"trace_{s}"], mid, atol=1e-9)
+    # the ray goes on to what it meets (lego: its baseplate), centimetres from the trace
+    assert np.linalg.norm(tg[s] - tg[f"trace_{s}"]) > 0.02

@@ -344,6 +344,10 @@ class SimulatedInstructor:
             return self.pointed_at(s, min(max(t, t_sweep), t_sweep + ts), p0 + u * (p1 - p0))
 
         self._targets.append((a.start, a.end + 0.3, s, swept))
+        # the trace itself (the paper's point, 0.12 m beyond the fingertip, runs along it): the
+        # truck's truth, which follows the hand "along a trajectory" (``targets["trace_<side>"]``)
+        self._targets.append((a.start, a.end + 0.3, f"trace_{s}",
+                              lambda t: p0 + min(1.0, max(0.0, (t - t_sweep) / max(ts, 1e-6))) * (p1 - p0)))
 
     def _do_present_two_hands(self, a) -> None:
         c = a.args["target"]

@@ -17,8 +17,10 @@ gesture: reaching in and pulling back too; ``SimulatedInstructor.pointed_at``), 
 or the table (``scene``, the scenario's; default the bare table), whatever the detector's
 ``pointing.focus`` mode.  So the paper's point in the air scores as far
 from the pointed-at thing as it is.  ``pointing_aim`` (the truck's subject, the paper's point
-beyond the fingertip) is scored against the same ``targets[side]`` where the truth has it (the
-point of the sweep's trace the finger points at), else as a point on the fingertip::
+beyond the fingertip) is scored against the sweep's trace where the truth has it
+(``targets["trace_<side>"]``: the truck follows the hand "along a trajectory", paper 4.3.4,
+while the object shot frames what the ray meets), else ``targets[side]``, else as a point on
+the fingertip::
 
     true_subject(request, cues, truth, scene=scenario.scene)
 """
@@ -58,8 +60,8 @@ def true_subject(request, cues, truth, scene=None) -> np.ndarray | None:
     name = source[len("point:"):]
     if name == "pointing_focus":
         return _true_focus(request, cues, truth, scene)
-    if name == "pointing_aim":  # the truck: what the sweeping finger points at, where it is known
-        aimed = _true_target(request, cues, truth, name)
+    if name == "pointing_aim":  # the truck: the sweep's trace, where it is known
+        aimed = _true_target(request, cues, truth, name, trace=True)
         if aimed is not None:
             return aimed
     names = _anchors(name, cues)
@@ -88,12 +90,17 @@ def _true_focus(request, cues, truth, scene) -> np.ndarray | None:
     return None if point is None else _offset(point, request, cues, "pointing_focus")
 
 
-def _true_target(request, cues, truth, name: str) -> np.ndarray | None:
+def _true_target(request, cues, truth, name: str, trace: bool = False) -> np.ndarray | None:
     """What the pointing hand truly points at (``truth.targets[side]``, a simulated instructor's
     ``point``/``sweep`` target), plus the shot's offset from the cue point ``name``; None when
-    the truth does not say."""
+    the truth does not say.  ``trace``: a sweep's trace (``targets["trace_<side>"]``, the
+    paper's point moving along the scenario's ``from`` -> ``to``) where there is one."""
     side = cues.value("pointing_side")
-    target = (getattr(truth, "targets", None) or {}).get(side) if side in ("left", "right") else None
+    targets = getattr(truth, "targets", None) or {}
+    target = None
+    if side in ("left", "right"):
+        target = targets.get(f"trace_{side}") if trace else None
+        target = targets.get(side) if target is None else target
     return None if target is None else _offset(np.asarray(target, float), request, cues, name)
 
 
