@@ -230,7 +230,7 @@ def test_reload_of_shot_files(tmp_path, library):
         d.close()
 
 
-@pytest.mark.parametrize("tree", ["stargazer.yaml", "paper.yaml"])
+@pytest.mark.parametrize("tree", ["stargazer.yaml", "paper.yaml", "object-lock.yaml"])
 def test_the_first_hand_of_a_two_hand_point_is_no_object_shot(library, tmp_path, tree):
     """A two-hand point's second hand switches on a few frames after the first (#14: a 0.4 s object
     shot before the orbit in clay and corners); while the classifier already calls it pointing

@@ -24,7 +24,7 @@ main:
           name: stop
         - sequence:
             - cue: point debounce 0.3s
-            - inverter: {cue: two_hand_point debounce 0.5s}
+            - inverter: {cue: two_hand_forming debounce 0.5s} # a two-hand point forming or ending is no single-hand point
             - set: {locked: true}
             - shot: object
               preempt: true
