@@ -202,6 +202,23 @@ def test_a_finger_sweeping_along_the_bench_takes_the_focus_with_it():
     np.testing.assert_allclose(point, tip + s * d, atol=0.02)
 
 
+def test_a_hand_leaving_its_point_sideways_fast_is_no_sweep():
+    """A sweep is slow (the bundled ones 0.22-0.25 m/s); a hand that leaves its point sideways at
+    0.8 m/s, still in the pointing pose for a few frames, keeps the focus on the cup (#14: corners'
+    object shot had followed three such exits, p95 14 % of width)."""
+    f = PointingFocus(SCENE, smooth_s=0.0)
+    tip = np.array([1.45, 0.0, 0.20])
+    d = CUP.center - tip
+    t = _hold_then(f, tip, tip - 0.15 * d / np.linalg.norm(d), 0.0)
+    held = f.point.copy()
+    for _ in range(8):
+        tip = tip + np.array([0.0, 0.8 / 30, 0.0])
+        point = f.update(t, "right", tip, tip - 0.15 * d / np.linalg.norm(d))
+        t += 1 / 30
+        assert f.prop == "cup"
+        np.testing.assert_allclose(point, held)
+
+
 def test_a_hand_still_reaching_in_frames_the_papers_point_and_latches_no_prop_it_crosses():
     f = PointingFocus(SCENE, smooth_s=0.0)
     tip = np.array([1.50, 0.0, 0.30])

@@ -94,6 +94,9 @@ class PointingFocus:
         #: will continue to follow the instructor's hand while they point (this allows for them to
         #: point along a trajectory)"); the sweep detector's own figures
         self.max_along, self.max_vertical = 0.7, 0.5
+        #: ... and no faster than ``sweep_max_speed`` (m/s): the bundled sweeps go 0.22-0.25 m/s, a
+        #: hand leaving its point sideways 0.5-1.3 m/s (corners 10.0, 21.5, 32.1 s had followed it)
+        self.sweep_max_speed = 0.45
         self.reset()
 
     def reset(self) -> None:
@@ -204,7 +207,7 @@ class PointingFocus:
             self._aims.popleft()
         moving = speed is not None and speed > self.still_speed
         resting = speed is not None and not moving  # known to hold still
-        sweeping = moving and self._still and self._across()
+        sweeping = moving and self._still and speed <= self.sweep_max_speed and self._across()
         if self.mode == "ray" and moving and self._still and not sweeping:
             self._t_point = t  # a moving hand: the last still focus stands
             return self.point
