@@ -137,24 +137,37 @@ def hand_points(pose: HandPose, side: str, wrist, forward, palm) -> np.ndarray:
 
 def aim_hand(pose: HandPose, side: str, tip_target, direction, palm, finger: str = "index"):
     """Wrist position and forward axis so that ``finger``'s wrist -> tip line runs along
-    ``direction`` and its tip lands on ``tip_target``.  Returns ``(wrist, forward)``."""
+    ``direction`` and its tip lands on ``tip_target``, for the hand that :func:`hand_points`
+    draws from them with the same ``palm``.  Returns ``(wrist, forward)``.
+
+    The forward axis is turned until the drawn finger lines up (a few iterations): ``hand_points``
+    re-derives the palm axis from ``palm`` against the new forward axis, so one rotation of the
+    whole frame left the drawn tip 3-4 mm off and its line 1.2 deg off, and the paper's point
+    0.12 m beyond the tip 6 mm from the target (#14, the truck's truth)::
+
+        wrist, fwd = aim_hand(POSES["point"], "right", tip, d, palm)
+        pts = hand_points(POSES["point"], "right", wrist, fwd, palm)   # pts[8] == tip
+    """
     d = _unit(direction)
-    R = hand_frame(side, d, palm)
     tip_local = hand_local(pose)[TIPS[finger]]
-    tip_dir = _unit(R @ tip_local)
-    # small rotation taking the current wrist->tip direction onto d
-    axis = _cross(tip_dir, d)
-    s, cth = np.linalg.norm(axis), float(np.dot(tip_dir, d))
-    if s > 1e-9:
+    fwd, best = d, (np.inf, d)
+    for _ in range(12):
+        R = hand_frame(side, fwd, palm)
+        tip_dir = _unit(R @ tip_local)
+        # small rotation taking the drawn wrist->tip direction onto d
+        axis = _cross(tip_dir, d)
+        s, cth = float(np.linalg.norm(axis)), float(np.dot(tip_dir, d))
+        if cth > 0 and s < best[0]:
+            best = (s, fwd)
+        if s < 1e-10:
+            break
         k = axis / s
         K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-        Rc = np.eye(3) + s * K + (1 - cth) * K @ K
-    else:
-        Rc = np.eye(3)
-    fwd = Rc @ d if s > 1e-9 else d
-    R2 = Rc @ R
-    wrist = np.asarray(tip_target, float) - R2 @ tip_local
-    return wrist, R2[:, 0] if s > 1e-9 else fwd
+        fwd = _unit((np.eye(3) + s * K + (1 - cth) * K @ K) @ R[:, 0])
+    fwd = best[1]  # (a finger along the palm's normal, which no hand does, may not converge)
+    R = hand_frame(side, fwd, palm)
+    wrist = np.asarray(tip_target, float) - R @ tip_local
+    return wrist, fwd
 
 
 def normalise_landmarks(px) -> np.ndarray:
