@@ -57,7 +57,8 @@ POINTS: dict[str, str] = {
                       "the paper's point 0.12 m beyond the fingertip when it meets nothing (detectors.yaml "
                       "pointing.focus)",
     "pointing_aim": "the paper's pointing focus: 0.12 m beyond the pointing fingertip along wrist -> tip, every "
-                    "frame, held while the hand withdraws along its finger (the truck follows it)",
+                    "frame, held while the hand withdraws along its finger (the truck follows it); while a sweep "
+                    "is on, a line fitted to it at constant speed (stargazer/cues/sweep_aim.py)",
     "fingertip_left": "left hand tip: the skeleton's; with detectors.yaml hands.landmarks: fuse, moved onto "
                       "the gesture webcam's fingertip ray and Kalman-filtered (HandEstimate)",
     "fingertip_right": "right hand tip (as fingertip_left)",
@@ -72,6 +73,8 @@ VALUES: dict[str, str] = {
     "torso_normal": "ground-plane unit vector the camera should look along to face the shoulders (2,)",
     "sweep_direction": "ground-plane unit vector of the finger trace (2,)",
     "sweep_speed": "horizontal fingertip speed, m/s",
+    "pointing_aim_velocity": "velocity of pointing_aim (m/s, (3,)) while a sweep is on: the line fitted to its "
+                             "points (stargazer/cues/sweep_aim.py); shots framing pointing_aim use it",
     "pointing_confidence_left": "classifier confidence, 0..1",
     "pointing_confidence_right": "classifier confidence, 0..1",
     "pointing_side": "'left' or 'right': the hand whose pointing focus is reported",

@@ -119,6 +119,11 @@ class PointingFocus:
         self._trail: deque = deque()  # the fingertip over the last 0.2 s
         self._aims: deque = deque()  # and the aim over the same frames
 
+    @property
+    def withdrawing(self) -> bool:
+        """The hand withdraws from its point (:meth:`_pulling_back`): :attr:`aim` holds."""
+        return self._back is not None
+
     def _tip_speed(self, t: float, tip) -> float | None:
         """The fingertip's speed over the last 0.1 s (m/s), None before 0.05 s of it is seen."""
         tr = self._tips

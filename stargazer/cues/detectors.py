@@ -31,6 +31,7 @@ from .detect_pointing import Pointing, PointingFocus, Sweep
 from .detect_speech import SpeechIntents
 from .params import DetectorParams
 from .state import SIDES, InstructorState
+from .sweep_aim import SweepAim
 
 
 class CueDetector:
@@ -59,6 +60,10 @@ class CueDetector:
         self.sweep = Sweep(p.sweep.window_s, p.sweep.min_speed, p.sweep.min_straightness,
                            p.sweep.release_speed, p.sweep.release_s, p.sweep.settle_s, p.sweep.max_along,
                            p.sweep.max_vertical, p.sweep.confirm_s, p.sweep.confirm_fraction)
+        #: the truck's subject along a sweep: the paper's point fitted as a line (``pointing_aim`` and
+        #: ``pointing_aim_velocity`` while a sweep is on, #14)
+        self.sweep_aim = SweepAim(p.pointing.focus_distance)
+        self._aim_side: str | None = None
         self.hidden = HiddenHand(p.hidden.behind, p.hidden.missing_s, p.hidden.near_plane,
                                  p.hidden.debounce_s, p.hidden.min_on_s)
         self.facing = Facing(p.facing.angle_deg, p.facing.release_deg, p.facing.debounce_s, p.facing.camera,
@@ -186,6 +191,18 @@ class CueDetector:
                 values["sweep_direction"] = d.copy()
         else:
             values["sweep_speed"] = 0.0
+        # along a sweep the truck frames the paper's point fitted as a line at constant speed, with
+        # its velocity (this frame's tip and wrist: a tracker's held wrist would turn the finger)
+        if side != self._aim_side:
+            self.sweep_aim.reset()
+            self._aim_side = side
+        if side is not None:
+            aim, velocity = self.sweep_aim.update(t, finite_joint(state, f"hand_tip_{side}"),
+                                                  finite_joint(state, f"wrist_{side}"), sweeping[side],
+                                                  self.focus.aim, self.focus.withdrawing)
+            if velocity is not None:
+                points["pointing_aim"] = aim.copy()
+                values["pointing_aim_velocity"] = velocity.copy()
 
         # face and speech -----------------------------------------------------------------
         flags["facing_camera"] = self.facing.update(state, camera_position, points.get("hands_mid"))

@@ -269,6 +269,24 @@ def estimate_velocity(memory: dict, key: str, t: float, p: np.ndarray) -> np.nda
     return v
 
 
+def _cue_velocity(cues: Cues, source: str) -> np.ndarray | None:
+    """The velocity the cues give for the point ``source`` names (``<point>_velocity``), or None.
+
+    ``pointing_aim`` has one while a sweep is on: the line the sweep's points are fitted to, which
+    knows the sweep's speed from before the truck began (a finite difference of the point restarts
+    at zero when the shot starts)."""
+    if not source.startswith("point:"):
+        return None
+    v = cues.value(f"{source[len('point:'):]}_velocity")
+    if v is None:
+        return None
+    a = np.asarray(v, float).reshape(-1)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        return None
+    n = float(np.linalg.norm(a))
+    return a * (VELOCITY_MAX / n) if n > VELOCITY_MAX else a.copy()
+
+
 @dataclass(frozen=True)
 class Shot:
     """One shot loaded from YAML; see ``stargazer/shots/SHOTS.md`` for every field."""
@@ -318,6 +336,9 @@ class Shot:
             return None
         # one history per source: switching to a fallback point must not look like motion
         velocity = estimate_velocity(ctx.memory, f"shot:{self.name}:{source}:velocity", ctx.t, subject)
+        measured = _cue_velocity(cues, source)  # a cue point that comes with its own (pointing_aim's)
+        if measured is not None:
+            velocity = measured
         size = self.subject.size.resolve(cues)
 
         weights = {n: float(getattr(Weights(), n)) for n in WEIGHT_NAMES}
