@@ -294,3 +294,45 @@ def test_pulling_back_out_of_a_point_is_not_a_sweep():
 def test_a_fingertip_dropout_while_holding_the_point_does_not_lose_the_sweep():
     on = _sweep_run(lambda s: (0.0, 0.3 * s), firm=lambda s: True, gap=(0.85, 1.02))
     assert on and on[0] <= 1.5
+
+
+def test_along_a_sweep_the_aim_is_a_line_with_the_sweeps_velocity(tmp_path):
+    """#14: while the sweep cue is on, ``pointing_aim`` is the line fitted to the sweep (closer to
+    its trace than the frame's own paper point) and ``pointing_aim_velocity`` the sweep's velocity,
+    from the cue's first frame on (a finite difference would restart at zero when the truck starts)."""
+    p = tmp_path / "s.yaml"
+    p.write_text("""
+timeline:
+  - do: work
+    duration: 2
+  - do: sweep
+    hand: right
+    from: [1.22, 0.22, 0.03]
+    to: [1.22, -0.22, 0.03]
+    duration: 2.0
+  - do: idle
+    duration: 2
+""")
+    sc = Scenario.load(p)
+    sim, truth = SimulatedInstructor(sc, seed=0), SimulatedInstructor(sc, seed=0)
+    det = CueDetector(intent_classifier=KeywordIntent(), scene=sc.scene)
+    a = sc.actions_of("sweep")[0]
+    t_end = a.onset + a.args["hold"] + a.args["sweep_time"]
+    speed = 0.44 / a.args["sweep_time"]
+    line, raw, first = [], [], None
+    for f in sim.sense(sc.duration):
+        c = det.update(f)
+        v = c.value("pointing_aim_velocity")
+        if not c.flag("sweep"):
+            continue
+        assert v is not None
+        if first is None:
+            first = v
+        tip, wrist = f.joints.get("hand_tip_right"), f.joints.get("wrist_right")
+        trace = truth.truth(f.t - 0.05).targets.get("trace_right")  # the frame was captured 50 ms before
+        if c.t < t_end - 0.25 and tip is not None and wrist is not None and trace is not None:
+            line.append(np.linalg.norm(c.point("pointing_aim") - trace))
+            raw.append(np.linalg.norm(tip + 0.12 * (tip - wrist) / np.linalg.norm(tip - wrist) - trace))
+    assert first is not None and abs(-first[1] - speed) < 0.08, first
+    assert len(line) > 15
+    assert np.median(line) < 0.6 * np.median(raw), (np.median(line), np.median(raw))
