@@ -48,7 +48,7 @@ class SweepAim:
     """Constant-velocity line fit of the paper's point along a sweep (see the module docstring)."""
 
     def __init__(self, distance: float = 0.12, window_s: float = 1.2, seed_s: float = 0.4,
-                 noise: float = 0.01, drift: float = 0.5, stop_sigmas: float = 7.0, min_points: int = 6):
+                 noise: float = 0.01, drift: float = 0.5, stop_sigmas: float = 6.0, min_points: int = 6):
         #: the paper's point: this far beyond the fingertip along wrist -> tip (m)
         self.distance = distance
         #: the line is fitted to the points of the last ``window_s`` at most (s)
@@ -57,12 +57,15 @@ class SweepAim:
         self.seed_s = seed_s
         #: the stop test, a CUSUM of how far each new point falls behind the line (in ``noise``, one
         #: point's standard deviation, m), less ``drift`` a point: over ``stop_sigmas`` the sweep has
-        #: stopped (4-5 frames after a 0.25 m/s sweep stops; the simulated hand's brief pause at
-        #: the start of its last tenth fired 5.0, on lego); the same test forwards starts a new line
+        #: stopped (4-5 frames after a 0.25 m/s sweep stops; noise alone fires it now and then, and
+        #: the same test forwards then starts a new line)
         self.noise, self.drift, self.stop_sigmas = noise, drift, stop_sigmas
         #: the point holds where the line was when its points began to fall behind, at most this
         #: long before the test fired (s)
         self.hold_back_s = 0.1
+        #: from this CUSUM on (below ``stop_sigmas``) the point already slides back towards where
+        #: the points began to fall behind, and its velocity fades (None: no braking before the stop)
+        self.brake_from: float | None = 3.0
         #: fewer points than this since the line started: ``aim`` unchanged
         self.min_points = min_points
         #: a withdrawal is not believed this soon after a line starts (s): the fingertip then moves
@@ -155,6 +158,10 @@ class SweepAim:
         point, v = _line(np.array([tt for tt, _ in pts]), np.array([p for _, p in pts]), t)
         point, v = point + off[0], v + off[1]
         self._fit = (t, point.copy(), v.copy())
+        if self.brake_from is not None and self._tau is not None and self._cusum > self.brake_from:
+            # the points start to fall behind: slide back towards where they began to, and slow down
+            k = min(1.0, (self._cusum - self.brake_from) / max(self.stop_sigmas - self.brake_from, 1e-9))
+            point, v = point + k * v * (max(self._tau, t - self.hold_back_s) - t), (1.0 - k) * v
         self._outs.append((t, point.copy()))
         while self._outs and self._outs[0][0] < t - 0.5:
             self._outs.popleft()
