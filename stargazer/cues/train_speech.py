@@ -71,6 +71,33 @@ data: tight P 0.944 R 0.791 against 0.947 / 0.799), and an MLP head (1152 -> 64 
 0.2) in place of the embedding head's logistic regression (round-6 data: tight 0.949 / 0.805 at
 its floor 0.65, where the logistic regression has 0.957 / 0.785; no better trade).
 
+Tried after round 6 (#11, session 7) and not kept, each scored by this module's rule on the same
+family-grouped folds (seed 0) against the shipped model's mean F0.5 of tight and high 0.948 (at its
+floors tight P 0.938 R 0.855, high 0.970 / 0.970; without abstention tight 0.909 / 0.886):
+
+* attention pooling: a learned query per layer (6, 4, 2) over the token states in place of the
+  means, trained with a linear head on each fold's training part (20 epochs, AdamW), then the
+  head refit by :func:`fit_head`: F0.5 0.946; tight 0.953 / 0.819, high 0.954 / 0.970 (floors
+  0.65, tight 0.6); without abstention tight 0.910 / 0.869.
+* fine-tuning the encoder's last layer (1.77 M weights, 3.5 MB in fp16) with a linear head on
+  each fold's training part (AdamW 5e-5, dropout 0.1, class-balanced), then :func:`fit_head` on
+  its features: after 2 epochs F0.5 0.949 (tight 0.960 / 0.806, high 0.958 / 0.980), after 4
+  0.950 (tight 0.960 / 0.805, high 0.965 / 0.978, floor 0.6); without abstention tight
+  0.906 / 0.876 and 0.908 / 0.871.  A gain of 0.002 in F0.5, less tight recall without
+  abstention, and 6-10 minutes a fold on a loaded 2-core machine: not worth shipping.
+* calibrating the heads before mixing: a temperature per head (0.5, 1, 2 each; mix 0-0.7): best
+  F0.5 0.948 (embedding head at 2: tight 0.949 / 0.833, high 0.965 / 0.970); mixing the heads'
+  log-probabilities instead of their probabilities: best 0.947.
+* round 7 of data: 19 more families (168 sentences: attention to the hands, the eye right by
+  the work, a macro lens, the camera a short distance away, a proper look, staying in close,
+  the part filling the picture, straight down from the ceiling; as negatives moving a thing
+  closer, "keep an eye on", "from above" as a direction, "close the gap", "from the top" as
+  "again", "from my point of view"), written from the per-family fold errors.  Its own folds
+  (2105 sentences, 240 families) chose mix 0.3 and floor 0.65: tight 0.954 / 0.852, high
+  0.953 / 0.944 (F0.5 0.947; without abstention tight 0.911 / 0.914); the files never used for a
+  choice fell: final tight R 1.0 -> 0.80, blind tight 0.976 / 1.0 -> 1.0 / 0.90, unseen tight
+  0.950 / 0.950 -> 0.972 / 0.875 and high P 1.0 -> 0.952, fresh tight 0.935 / 0.86 -> 0.929 / 0.78.
+
 Abstention.  A false zoom is worse than a missed one: below ``min_confidence`` the answer is
 none.  Per intent the floor is then lowered (``thresholds``) while that intent's family-CV
 precision stays >= ``PRECISION_TARGET`` (0.95): high keeps more recall at 0.5.  The L2 strengths, ``mix`` and ``min_confidence`` are chosen on the family-grouped folds only, to
