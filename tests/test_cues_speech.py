@@ -307,3 +307,25 @@ def test_eval_speech_baseline_column(clf, tmp_path, capsys):
         assert sum(sum(v.values()) for v in side["confusion"].values()) == len(ISSUE_EXAMPLES)
     assert main(["eval", "speech", str(f), "--baseline", str(tmp_path / "missing.npz")]) == 2
     assert "no such intent head" in capsys.readouterr().err
+
+
+def test_family_errors_group_the_fold_misses_by_family():
+    """What `train speech` prints to choose new training families: misses per (label, family),
+    the family lost most completely first (then the most sentences lost), with examples of what
+    it became."""
+    from stargazer.cues.speech import LabelledSentence
+    from stargazer.cues.train_speech import family_errors
+
+    rows = [LabelledSentence("tight", "a macro shot of the gear", 2, "macro"),
+            LabelledSentence("tight", "macro on the pin", 3, "macro"),
+            LabelledSentence("tight", "zoom in on the pin", 4, "zoom-in"),
+            LabelledSentence("tight", "zoom into the gear", 5, "zoom-in"),
+            LabelledSentence("none", "close the lid", 6, "close-sense"),
+            LabelledSentence("high", "look from above", 7, "from-above")]
+    pred = ["none", "none", "tight", "none", "tight", "high"]
+    out = family_errors(rows, pred, examples=1)
+    assert [(e["label"], e["family"], e["wrong"], e["sentences"]) for e in out] == [
+        ("tight", "macro", 2, 2), ("none", "close-sense", 1, 1), ("tight", "zoom-in", 1, 2)]
+    assert out[0]["predicted"] == {"none": 2} and out[1]["predicted"] == {"tight": 1}
+    assert out[0]["examples"] == [{"sentence": "a macro shot of the gear", "predicted": "none"}]
+    assert family_errors(rows, [r.label for r in rows]) == []

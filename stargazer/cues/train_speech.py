@@ -65,7 +65,7 @@ tight on ...", "make ... fill the screen", "at close range", "bird's eye on ..."
 hands", "from a high vantage point"), and hard negatives of the kinds the issue names (greetings,
 "close" for shutting and for nearness, "look" / "see" / "focus" / "detail" / "study" without a
 request, back to normal, "from the top" meaning "again").  Chosen from the family-CV errors of
-round 5 (printed per family), never from a test file; the model and the rules are round 5's.
+round 5 (printed per family; now in the report: :func:`family_errors`), never from a test file; the model and the rules are round 5's.
 Tried on the same folds and not kept: max pooling of layers 6, 4, 2 beside the means (round-5
 data: tight P 0.944 R 0.791 against 0.947 / 0.799), and an MLP head (1152 -> 64 -> 3, dropout
 0.2) in place of the embedding head's logistic regression (round-6 data: tight 0.949 / 0.805 at
@@ -186,6 +186,31 @@ def _fbeta(scores: dict, beta: float = ABSTAIN_BETA) -> float:
     return float(np.mean(out))
 
 
+def family_errors(rows: Sequence, predicted: Sequence[str], examples: int = 3) -> list[dict]:
+    """Out-of-fold errors grouped by (label, family), the most wrong first::
+
+        family_errors(rows, cv_pred)[0]
+        # {'label': 'tight', 'family': 'macro', 'wrong': 8, 'sentences': 12,
+        #  'predicted': {'none': 8}, 'examples': [{'sentence': ..., 'predicted': 'none'}, ...]}
+
+    ``rows`` are :class:`~stargazer.cues.speech.LabelledSentence` with a family, ``predicted`` the
+    folds' labels at the chosen floors.  A family that the folds lose whole is an idea that no
+    other family teaches: the place for new training data (never a test file's sentence).
+    """
+    groups: dict[tuple[str, str], dict] = {}
+    for r, p in zip(rows, predicted):
+        g = groups.setdefault((r.label, r.family), {"label": r.label, "family": r.family, "wrong": 0, "sentences": 0,
+                                                     "predicted": {}, "examples": []})
+        g["sentences"] += 1
+        if p != r.label:
+            g["wrong"] += 1
+            g["predicted"][p] = g["predicted"].get(p, 0) + 1
+            if len(g["examples"]) < examples:
+                g["examples"].append({"sentence": r.sentence, "predicted": p})
+    out = [g for g in groups.values() if g["wrong"]]
+    return sorted(out, key=lambda g: (-g["wrong"] / g["sentences"], -g["wrong"], g["label"], g["family"]))
+
+
 def train_speech(data: str | Path | None = None, out_path: str | Path | None = DEFAULT_HEAD, *, seed: int = 0,
                  folds: int = 5, tests: dict | None = None,
                  progress: Callable[[str], None] | None = print, embedder: Embedder | None = None) -> dict:
@@ -259,8 +284,9 @@ def train_speech(data: str | Path | None = None, out_path: str | Path | None = D
             if abstention[f"{c:g}"][intent]["precision"] < PRECISION_TARGET:
                 break
             thresholds[intent] = c
-    cv_scores = per_class_scores(labels, IntentClassifier(np.zeros((3, 1)), np.zeros(3), min_confidence=conf,
-                                                          thresholds=thresholds).labels_from_probabilities(P_cv))
+    cv_pred = IntentClassifier(np.zeros((3, 1)), np.zeros(3), min_confidence=conf,
+                               thresholds=thresholds).labels_from_probabilities(P_cv)
+    cv_scores = per_class_scores(labels, cv_pred)
     # the embedding head alone (the model before round 5) under the same rule, for comparison
     embedding_only = {"l2": best_emb[1], "min_confidence": best_emb[2],
                       **{k: {"precision": v["precision"], "recall": v["recall"]} for k, v in best_emb[3].items()}}
@@ -290,6 +316,8 @@ def train_speech(data: str | Path | None = None, out_path: str | Path | None = D
                         for r, p in zip(trows, pred) if p != r.label]
     clf.info = dict(report)
     report["errors"] = errors
+    # where the folds fail, per family (what a new family of training data should cover); not in the head
+    report["family_cv_errors"] = family_errors(rows, cv_pred)
     if out_path is not None:
         from .asr import build_lm
 
@@ -306,4 +334,9 @@ def train_speech(data: str | Path | None = None, out_path: str | Path | None = D
             if name in report:
                 s = report[name]
                 progress(f"{name}: " + ", ".join(f"{c} P {s[c]['precision']:.3f} R {s[c]['recall']:.3f}" for c in INTENTS))
+        fe = report["family_cv_errors"]
+        progress(f"family-CV errors in {len(fe)} families, the worst:")
+        for e in fe[:12]:
+            progress(f"  {e['label']:5s} {e['family']:24s} {e['wrong']:2d}/{e['sentences']:2d}  e.g. "
+                     f"{e['examples'][0]['sentence']!r} -> {e['examples'][0]['predicted']}")
     return report
