@@ -17,12 +17,8 @@ its state::
     f.update(t, "right", tip, wrist)           # a prop's centre or a table point; the paper's point
     f.prop                                     # 'bricks' (None: the table, or nothing was met)
 
-Once the hand holds still its ray chooses by evidence, not by one frame: the first prop it meets
-firmly (within half the margin) at once, else the table point, averaged over the hold; another
-prop only after ``switch_s`` of firm hits; a fingertip jittering on its point is no sweep (its
-speed is read over 0.2 s as well as 0.1 s).  When the wrist drops out the ray keeps the last
-finger direction from the fingertip; when the fingertip drops out too the last focus is held
-``hold_s`` (the point cue is still on).
+When the wrist drops out the ray keeps the last finger direction from the fingertip; when the
+fingertip drops out too the last focus is held ``hold_s`` (the point cue is still on).
 """
 
 from __future__ import annotations
