@@ -97,8 +97,6 @@ class PointingFocus:
         #: ... and no faster than ``sweep_max_speed`` (m/s): the bundled sweeps go 0.22-0.25 m/s, a
         #: hand leaving its point sideways 0.5-1.3 m/s (corners 10.0, 21.5, 32.1 s had followed it)
         self.sweep_max_speed = 0.45
-        #: time constant (s) over which the held ray's table point is averaged (0 = the newest hit)
-        self.average_s = 0.3
         self.reset()
 
     def reset(self) -> None:
@@ -111,7 +109,6 @@ class PointingFocus:
         self._tips: deque = deque()
         self._still = False  # a focus was found while the fingertip held still
         self._cand: tuple[str | None, float] | None = None  # another prop the ray is on, since
-        self._cast = False  # the focus is what the held ray met (not the reaching hand's aim)
         self._held: np.ndarray | None = None  # the finger's direction when the hand last held still
         #: the paper's point (``distance`` beyond the tip), updated every frame (the truck follows
         #: it), and held while the hand withdraws (:meth:`_pulling_back`)
@@ -130,14 +127,6 @@ class PointingFocus:
             tr.popleft()
         span = tr[-1][0] - tr[0][0]
         return float(np.linalg.norm(tr[-1][1] - tr[0][1])) / span if span >= 0.05 else None
-
-    def _trail_speed(self) -> float:
-        """The fingertip's speed over the last 0.2 s (m/s; 0 before 0.15 s of it is seen): a hand
-        holding its point reads up to 0.3 m/s over 0.1 s from sensor jitter alone, under 0.15 over
-        0.2 s (the bundled holds: p95 0.12, max 0.14), a sweep 0.2."""
-        tr = self._trail
-        span = tr[-1][0] - tr[0][0] if tr else 0.0
-        return float(np.linalg.norm(tr[-1][1] - tr[0][1])) / span if span >= 0.15 else 0.0
 
     def _across(self) -> bool:
         """The fingertip moves across the finger's direction (as the hand last held still), level: a
@@ -218,8 +207,7 @@ class PointingFocus:
             self._aims.popleft()
         moving = speed is not None and speed > self.still_speed
         resting = speed is not None and not moving  # known to hold still
-        sweeping = moving and self._still and speed <= self.sweep_max_speed and self._trail_speed() > self.still_speed \
-            and self._across()
+        sweeping = moving and self._still and speed <= self.sweep_max_speed and self._across()
         if self.mode == "ray" and moving and self._still and not sweeping:
             self._t_point = t  # a moving hand: the last still focus stands
             return self.point
@@ -236,21 +224,10 @@ class PointingFocus:
             # a fingertip against a prop points into it only once the hand holds still: on its way
             # out of work on a base, it grazes the base.  A sweeping ray follows at once: what it
             # leaves is no edge noise
-            touch = resting or sweeping
             point, prop = ray_focus(tip, None, self.scene, self.distance, self.max_range, self.margin,
                                     direction=self.direction, prefer=None if sweeping else self.prop,
-                                    touch=touch)
-            if self._cast and not sweeping and prop is not None and prop != self.prop \
-                    and not self._firm(tip, prop, touch):
-                # it only grazes another prop (within the margin, not within half of it): leaving a
-                # focus the held ray found takes a firm hit, else the ray meets what lies behind
-                point, prop = ray_focus(tip, None, self.scene, self.distance, self.max_range, 0.0,
-                                        direction=self.direction, touch=touch)
-        # the first thing the held ray meets firmly is the focus at once (the reaching hand's aim
-        # was no choice); a graze, or a change from what the held ray met, must last ``switch_s``
-        first = not self._cast and prop is not None and self.mode == "ray" and self._firm(tip, prop, resting)
-        if point is not None and self.point is not None and self._still and prop != self.prop and not sweeping \
-                and not first:
+                                    touch=resting or sweeping)
+        if point is not None and self.point is not None and self._still and prop != self.prop and not sweeping:
             if self._cand is None or self._cand[0] != prop:
                 self._cand = (prop, t)
             if t - self._cand[1] < self.switch_s - 1e-9:
@@ -258,19 +235,8 @@ class PointingFocus:
                 return self.point  # not yet: the last focus stands
         self._cand = None
         if point is not None:
-            if (self._cast and prop is None and self.prop is None and not sweeping and self.point is not None
-                    and self.average_s > 0):
-                # the held ray on the table: what it meets is averaged over the hold (the hit of a
-                # ray 20-30 cm long jitters 2-5 cm frame to frame)
-                point = self.point + (1.0 - np.exp(-max(0.0, t - self._t_point) / self.average_s)) * (point - self.point)
             self.point, self.prop, self._t_point = point, prop, t
-            self._cast = self.mode == "ray" and self._still
         return self.point
-
-    def _firm(self, tip, prop: str, touch: bool) -> bool:
-        """Whether the ray from ``tip`` meets ``prop`` grown by half the margin only."""
-        s = self.scene.props[prop].hit(np.asarray(tip, float), self.direction, 0.5 * self.margin, touch)
-        return s is not None and s <= self.max_range
 
 
 def valid_landmarks(lm) -> np.ndarray | None:
