@@ -46,7 +46,7 @@ import numpy as np
 
 from ..cues.cueset import Cues
 from ..director.director import PlannerFeedback
-from ..planner.framing import framing_error
+from ..planner.framing import framing_error, framing_offset
 from ..planner.request import PlannerInput
 from ..robot.guarded_stream import GuardedStream
 from ..robot.keepout import KeepOut
@@ -294,15 +294,22 @@ class Session:
         T = self.kin.camera_pose(q_meas)
         self._camera_pos = T[:3, 3].copy()
         self.source.observe_camera(self._camera_pos)  # a simulated instructor looks at the real lens
-        err_actual = err_truth = None
+        err_actual = err_truth = off_truth = None
         if req is not None:
             err_actual = framing_error(T, req)
-            err_truth = self._truth_error(t, T, req)
+            p_truth = self._truth_point(t, req)
+            if p_truth is not None:
+                err_truth = framing_error(T, req, subject=p_truth)
+                off_truth = framing_offset(T, req, subject=p_truth)
         rec = {
             "t": t, "status": status, "solve_ms": round(solve_ms, 4),
             "framing_error": None if res is None or not math.isfinite(res.framing_error) else round(float(res.framing_error), 6),
             "framing_error_actual": None if err_actual is None else round(float(err_actual), 6),
             "framing_error_truth": None if err_truth is None else round(float(err_truth), 6),
+            # the same miss at equal footing (#14): metres at the true subject's depth, and over the
+            # width the shot asks for (a camera standing farther back gains nothing)
+            "framing_offset_truth_m": None if off_truth is None else round(off_truth.metres, 6),
+            "framing_error_truth_shot": None if off_truth is None else round(off_truth.shot_width, 6),
             "q": None if res is None else np.round(res.q, 6).tolist(),
             "dq": None if res is None else np.round(res.dq, 6).tolist(),
             "camera_position": np.round(T[:3, 3], 5).tolist(),
@@ -310,7 +317,8 @@ class Session:
             "shot": None if self._dout is None else self._dout.shot,
         }
         self._emit("/planner", rec, keep={k: rec[k] for k in ("t", "status", "solve_ms", "framing_error_actual", "q",
-                                                              "framing_error_truth", "shot")})
+                                                              "framing_error_truth", "framing_offset_truth_m",
+                                                              "framing_error_truth_shot", "shot")})
         self._emit("/robot/state", {"t": t, "q": np.round(q_meas, 6).tolist(), "dq": np.round(dq_meas, 6).tolist()})
         self.scene.plan(t, req, res, q_meas, self.keepout)  # frustum, subject, horizon, keep-out (never raises)
 
@@ -346,16 +354,15 @@ class Session:
         except Exception:
             pass
 
-    def _truth_error(self, t: float, camera_T, req) -> float | None:
-        """Framing error against where the subject really is (simulated takes), else None."""
+    def _truth_point(self, t: float, req) -> np.ndarray | None:
+        """Where the request's subject really is (simulated takes), else None."""
         try:
             truth = self.source.truth(t)
             if truth is None:
                 return None
             from .outputs.truth import true_subject
 
-            p = true_subject(req, self._cues, truth, scene=self.source.scene)
-            return None if p is None else framing_error(camera_T, req, subject=p)
+            return true_subject(req, self._cues, truth, scene=self.source.scene)
         except Exception as err:  # scoring never stops the take
             self._fault(t, "truth", err)
             return None

@@ -18,6 +18,9 @@ Every take is a fresh ``stargazer run`` process (so peak memory is the take's ow
   ours beside the baseline, with the camera's RMS jerk per kind (1 kHz command stream);
 * **action against the baseline** (#14): framing p50 against the truth and the sensed hands, and
   jerk, as ``ours | baseline (ratio)`` (targets <= 0.5x), beside the camera's distance from the hands.
+  Beside it, at equal footing (a fraction of the frame's width favours the camera that stands
+  farther back): the true hands' offset from the optical axis at their depth in mm, and that over
+  the width the shot asks for.
 
 ::
 
@@ -98,8 +101,10 @@ def print_kinds(names: list[str], planners: list[str], results: dict) -> bool:
 
 def action_ratios(ours: dict | None, base: dict | None) -> dict:
     """The action shot ours over the baseline in the same take: framing error p50 against the
-    truth (``truth``) and against the sensed hands (``sensed``), camera RMS jerk (``jerk``) and the
-    camera's distance from the hands (``distance``); None where a figure is missing."""
+    truth (``truth``) and against the sensed hands (``sensed``), camera RMS jerk (``jerk``), the
+    camera's distance from the hands (``distance``), and at equal footing: the true hands' offset
+    from the optical axis at their depth (``offset``, m) and that over the width the shot asks
+    for (``shot``); each ``(ours, baseline, ratio)``, None where a figure is missing."""
     def fig(m, key):
         if not m or "error" in m:
             return None
@@ -111,7 +116,8 @@ def action_ratios(ours: dict | None, base: dict | None) -> dict:
 
     out = {}
     for name, key in (("truth", "framing_error_truth_p50"), ("sensed", "framing_error_p50"), ("jerk", "jerk"),
-                      ("distance", "distance")):
+                      ("distance", "distance"), ("offset", "framing_offset_truth_m_p50"),
+                      ("shot", "framing_error_truth_shot_p50")):
         a, b = fig(ours, key), fig(base, key)
         out[name] = (a, b, a / b if a is not None and b else None)
     return out
@@ -136,6 +142,29 @@ def print_action(names: list[str], results: dict) -> bool:
         tr, jr = r["truth"][2], r["jerk"][2]
         if r["truth"][0] is not None:  # a take without action shots has nothing to compare
             ok = ok and tr is not None and tr <= t["framing_ratio"] and (jr is None or jr <= t["jerk_ratio"])
+    return ok
+
+
+def print_action_footing(names: list[str], results: dict) -> bool:
+    """The action shot at equal footing, whatever distance each planner keeps: the true hands'
+    offset from the optical axis at their depth (mm), and that over the width the shot asks for
+    (the frame's width at the shot's own distance); True when every offset ratio is <= 0.5x."""
+    t = ACTION_TARGETS
+    _title(f"Action shot at equal footing (the same miss, independent of the camera's distance; target "
+           f"offset p50 <= {t['framing_ratio']:g}x): the true hands' offset from the optical axis at their "
+           f"depth (mm), and over the width the shot asks for (at its own distance); ours | baseline (ratio)",
+           f"{'scenario':12s}{'offset p50 mm':>26s}{'shot width p50':>26s}")
+    ok = True
+    for name in names:
+        r = action_ratios(results.get(f"{name}/mpc"), results.get(f"{name}/baseline"))
+        cells = []
+        for key, scale, fmt in (("offset", 1000.0, "{:.1f}"), ("shot", 1.0, "{:.2%}")):
+            a, b, q = r[key]
+            a, b = (None if a is None else a * scale), (None if b is None else b * scale)
+            cells.append(f"{_f(a, fmt) + ' | ' + _f(b, fmt) + ' (' + _f(q, '{:.2f}x') + ')':>26s}")
+        print(f"{name:12s}" + "".join(cells))
+        if r["offset"][0] is not None:
+            ok = ok and r["offset"][2] is not None and r["offset"][2] <= t["framing_ratio"]
     return ok
 
 
@@ -357,12 +386,15 @@ def run(args) -> int:
 
     kinds_ok = print_kinds(names, planners, results)
     action_ok = print_action(names, results) if "baseline" in planners else None
+    footing_ok = print_action_footing(names, results) if "baseline" in planners else None
 
     # ---- targets
     checks = [("#14: every kind settled p50 <= 2 %, p95 <= 10 %, settle p95 <= 0.8 s, agreement >= 0.95",
                kinds_ok, "")]
     if action_ok is not None:
         checks.append(("#14: action framing p50 (truth) <= 0.5x the baseline's, camera jerk <= 0.5x", action_ok, ""))
+        checks.append(("#14 at equal footing: action offset p50 at the true hands (mm) <= 0.5x the baseline's",
+                       footing_ok, ""))
     m = results.get(f"{longest}/mpc") or {}
     if "error" not in m and m:
         checks.append((f"no video >= {TARGETS['rtf_no_video']:g}x real time", m["realtime_factor"] >= TARGETS["rtf_no_video"],

@@ -14,7 +14,10 @@ What is measured:
   *actual* camera pose (``/planner`` ``framing_error_actual``), p50/p95, fraction of width,
   against the sensed subject the planner framed; in a simulated take also
   ``framing_error_truth_p50/p95``, against where the subject really was (sensor noise and
-  latency included: what the viewer sees);
+  latency included: what the viewer sees), and beside it, at equal footing whatever distance the
+  camera keeps (#14), ``framing_offset_truth_m_p50/p95`` (the true subject's distance from the
+  ray it should lie on, in metres at its depth) and ``framing_error_truth_shot_p50/p95`` (that
+  over the frame's width at the shot's own distance; :func:`~stargazer.planner.framing.framing_offset`);
   ``framing_error_settled_p50/p95`` (and ``framing_error_truth_settled_p50/p95``) count only
   the samples after the shot has settled (from ``settle_s`` after its change on; a shot that
   never settles counts from ``SETTLE_TARGET_S`` on), and ``settle_s_p50/p95`` its entries;
@@ -335,11 +338,13 @@ def compute_metrics(
         settled_from = (change_t[k] if k >= 0 else t0) + (settle if settle is not None else SETTLE_TARGET_S)
         for key, table in ((rec.get("shot", "?"), per_shot), (rec.get("kind", "?"), per_kind)):
             e = table.setdefault(key, {"time_s": 0.0, "_err": [], "_truth": [], "_serr": [], "_struth": [],
-                                       "_settle": []})
+                                       "_settle": [], "_off": [], "_shotw": []})
             e["time_s"] += t1 - t0
             i0, i1 = bisect.bisect_left(ptimes, t0 - 1e-9), bisect.bisect_left(ptimes, t1 - 1e-9)
             e["_err"].extend(planner[i].get("framing_error_actual") for i in range(i0, i1))
             e["_truth"].extend(planner[i].get("framing_error_truth") for i in range(i0, i1))
+            e["_off"].extend(planner[i].get("framing_offset_truth_m") for i in range(i0, i1))
+            e["_shotw"].extend(planner[i].get("framing_error_truth_shot") for i in range(i0, i1))
             s0 = max(i0, bisect.bisect_left(ptimes, settled_from - 1e-9))
             e["_serr"].extend(planner[i].get("framing_error_actual") for i in range(s0, i1))
             e["_struth"].extend(planner[i].get("framing_error_truth") for i in range(s0, i1))
@@ -349,6 +354,7 @@ def compute_metrics(
         for e in table.values():
             errs, truth = e.pop("_err"), e.pop("_truth")
             serr, struth, sett = e.pop("_serr"), e.pop("_struth"), e.pop("_settle")
+            off, shotw = e.pop("_off"), e.pop("_shotw")
             e["time_s"] = round(e["time_s"], 4)
             e["framing_error_p50"] = _pct(errs, 50)
             e["framing_error_p95"] = _pct(errs, 95)
@@ -362,6 +368,11 @@ def compute_metrics(
                 e["framing_error_truth_p95"] = _pct(truth, 95)
                 e["framing_error_truth_settled_p50"] = _pct(struth, 50)
                 e["framing_error_truth_settled_p95"] = _pct(struth, 95)
+            if any(x is not None for x in off):  # the same, at equal footing (see the module's doc)
+                e["framing_offset_truth_m_p50"] = _pct(off, 50)
+                e["framing_offset_truth_m_p95"] = _pct(off, 95)
+                e["framing_error_truth_shot_p50"] = _pct(shotw, 50)
+                e["framing_error_truth_shot_p95"] = _pct(shotw, 95)
 
     # transitions
     edges = _rising_edges(cues)
