@@ -11,7 +11,8 @@ subject:
     default: 0.15 m                             # until 5 s of data exist
     min: 0.10 m
     max: 0.25 m
-  predict: 0.15 s          # hands move in short reaches: the velocity fades over 0.15 s
+  predict: 0 s             # hands move in short reaches, sensed with mm of noise: a velocity from
+                           # their frames says less than it costs (a 0.15 s fade framed them worse, #14)
 framing:
   fraction: 0.5            # D = size / tan(30 deg), the prototype's rule
   place: center

@@ -9,6 +9,13 @@ front 25 deg down (what a framing error sees), p50 / p95.  Each setting runs on 
     python tools/hand_error.py lego --seconds 60
     python tools/hand_error.py lego,clay --set hands.landmarks=off --set hands.tip_accel=0
 
+``--ahead S`` compares every frame's estimate with the true hands S seconds *after* the frame
+arrived instead: what a camera that frames the estimate exactly, but acts on a frame S seconds
+after it arrives, misses by (the action planner acts on a frame one 0.1 s planner period later;
+#14's bound on the action shot)::
+
+    python tools/hand_error.py lego --seconds 60 --ahead 0.1
+
 Without ``--set`` it prints the skeleton alone (the shipped default and the baseline,
 ``hands.landmarks=off hands.tip_accel=0``) beside the fusion without the filter
 (``hands.landmarks=fuse``) and with it (``hands.landmarks=fuse hands.tip_accel=3``).  ``oracle``
@@ -44,8 +51,10 @@ def _setting(text: str) -> dict:
     return out
 
 
-def errors(scenario: str, settings: list[dict], seconds: float | None = None, seed: int = 0) -> list[np.ndarray]:
-    """Per setting, an (N, 2) array of [3-D error, error across VIEW] in metres, same frames."""
+def errors(scenario: str, settings: list[dict], seconds: float | None = None, seed: int = 0,
+           ahead: float = 0.0) -> list[np.ndarray]:
+    """Per setting, an (N, 2) array of [3-D error, error across VIEW] in metres, same frames,
+    against the truth ``ahead`` seconds after each frame's arrival."""
     from stargazer.cues.detectors import CueDetector
     from stargazer.cues.pointing import PointingClassifier
     from stargazer.sim.instructor import SimulatedInstructor
@@ -63,7 +72,7 @@ def errors(scenario: str, settings: list[dict], seconds: float | None = None, se
         if any(m is None for m in mids) or not all(c.point(f"fingertip_{s}") is not None
                                                       for c in cues for s in ("left", "right")):
             continue
-        tr = sim.truth(fr.t).joints
+        tr = sim.truth(fr.t + ahead).joints
         true_mid = 0.5 * (tr["hand_tip_left"] + tr["hand_tip_right"])
         for r, m in zip(rows, mids):
             e = np.asarray(m) - true_mid
@@ -72,7 +81,8 @@ def errors(scenario: str, settings: list[dict], seconds: float | None = None, se
 
 
 def oracle(scenario: str, seconds: float | None, latency: float = 0.05) -> np.ndarray:
-    """The true tips' midpoint ``latency`` late, against the truth now (no noise: lag alone)."""
+    """The true tips' midpoint ``latency`` late, against the truth now (no noise: lag alone;
+    with ``--ahead`` the latency includes it)."""
     from stargazer.sim.instructor import SimulatedInstructor
     from stargazer.sim.scenario import Scenario
 
@@ -93,6 +103,8 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="'SEC.KEY=V ...'",
                     help="a detector setting to compare (repeatable); default: shipped vs skeleton alone")
     ap.add_argument("--no-oracle", action="store_true")
+    ap.add_argument("--ahead", type=float, default=0.0, metavar="S",
+                    help="score each frame against the truth S seconds after it arrived (default 0)")
     a = ap.parse_args(argv)
     labels = ["skeleton alone (shipped, baseline)", "fused, no filter", "fused + Kalman (accel 3)"] + a.set
     settings = [BASELINE, {"hands": {"landmarks": "fuse"}}, {"hands": {"landmarks": "fuse", "tip_accel": 3.0}}] \
@@ -101,9 +113,11 @@ def main(argv=None) -> int:
         labels, settings = labels[:1] + labels[3:], settings[:1] + settings[3:]
     print(f"{'scenario':12s}{'setting':40s}{'frames':>8s}{'3-D p50':>9s}{'p95':>7s}{'across p50':>12s}{'p95':>7s}  mm")
     for name in a.scenarios.split(","):
-        res = errors(name, settings, a.seconds)
+        res = errors(name, settings, a.seconds, ahead=a.ahead)
         if not a.no_oracle:
-            labels_o, res_o = labels + ["oracle: true tips 50 ms late"], res + [oracle(name, a.seconds)]
+            late = 0.05 + a.ahead
+            labels_o, res_o = labels + [f"oracle: true tips {late * 1000:.0f} ms late"], \
+                res + [oracle(name, a.seconds, latency=late)]
         else:
             labels_o, res_o = labels, res
         base = np.median(res[0][:, 1])
