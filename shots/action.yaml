@@ -11,8 +11,8 @@ subject:
     default: 0.15 m                             # until 5 s of data exist
     min: 0.10 m
     max: 0.25 m
-  predict: 0 s             # hands move in short reaches, sensed with mm of noise: a velocity from
-                           # their frames says less than it costs (a 0.15 s fade framed them worse, #14)
+  predict: 0.05 s          # hands move in short reaches, sensed with mm of noise: their velocity
+                           # fades over 0.05 s (0.15 s framed them worse on 5 of 6 takes, #14)
 framing:
   fraction: 0.5            # D = size / tan(30 deg), the prototype's rule
   place: center

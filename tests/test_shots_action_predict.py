@@ -1,10 +1,11 @@
-"""Why the action shot predicts nothing (``predict: 0 s`` in shots/action.yaml, #14).
+"""Why the action shot barely predicts (``predict: 0.05 s`` in shots/action.yaml, #14).
 
 On a bundled take's sensed hands (the simulated skeleton: 6 mm of noise per joint and axis, 50 ms
 late, 30 Hz), the shot's own velocity estimate, extrapolated the way the planner would over one
-0.1 s planner period, puts ``hands_mid`` farther from where the true hands are by then than the
-sensed position alone: the camera, which acts on a frame about that much later, frames the hands
-best without it."""
+0.1 s planner period with a longer fade or at constant velocity, puts ``hands_mid`` farther from
+where the true hands are by then than the
+shot's short 0.05 s fade does: the camera, which acts on a frame about that much later, frames the
+hands better with the short fade (in the bundled takes too: SHOTS.md, ``predict``)."""
 
 import math
 

@@ -364,8 +364,8 @@ def test_a_shot_override_can_reset_a_modifier_field(tmp_path):
 
 
 def test_the_subject_prediction_comes_from_the_shot(lib, tmp_path):
-    # the action shot's hands: no prediction (#14); other shots: constant velocity
-    assert lib.get("action").request(cues()).prediction_tau == 0.0
+    # the action shot's hands: a velocity that fades in 0.05 s (#14); other shots: constant velocity
+    assert lib.get("action").request(cues()).prediction_tau == pytest.approx(0.05)
     assert lib.get("instructor").request(cues()).prediction_tau is None
     (tmp_path / "still.yaml").write_text("kind: custom\nsubject: {point: head, predict: 0 s}\n")
     (tmp_path / "steady.yaml").write_text("kind: custom\nsubject: {point: head, predict: constant}\n")
