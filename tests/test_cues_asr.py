@@ -149,3 +149,17 @@ def test_nbest_decoding_keeps_the_best_text_and_adds_its_alternatives(tmp_path):
     assert 1 < len(alts) <= 10 and many[0].text in [t for t, _ in alts]
     assert sum(w for _, w in alts) == pytest.approx(1.0)
     assert [w for _, w in alts] == sorted((w for _, w in alts), reverse=True) and len({t for t, _ in alts}) == len(alts)
+
+
+def test_the_lm_weight_is_part_of_the_decoding(monkeypatch):
+    from stargazer.cues import asr
+
+    assert asr.DEFAULT.lm_weight == 4.5 and asr.PREVIOUS.lm_weight is None   # the baseline keeps -lw 6.5
+    assert asr._decoder("instructor", 4.5)[0].config["lw"] == pytest.approx(4.5)
+    assert asr._decoder("instructor", None)[0].config["lw"] == pytest.approx(6.5)
+    seen = []
+    real = asr._decoder
+    monkeypatch.setattr(asr, "_decoder", lambda lm, w=None: seen.append((lm, w)) or real(lm, w))
+    asr._decode(np.zeros(1600, np.int16), "instructor", asr.Decoding(lm_weight=5.0))
+    asr._decode(np.zeros(1600, np.int16), "instructor", asr.PREVIOUS)
+    assert seen == [("instructor", 5.0), ("instructor", None)]

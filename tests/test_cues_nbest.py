@@ -52,3 +52,18 @@ def test_speech_intents_judge_an_utterance_over_its_alternatives():
     assert clf.seen[-1] == ["close up so and look", "close the valve and look"]
     u1 = Utterance("close up so and look", 2.0, 3.0)   # the text alone is confident
     assert sp.update(InstructorState(t=3.0, utterances=(u1,)))["speech_tight"]
+
+
+def test_the_judge_reads_only_the_heaviest_transcripts():
+    clf = _Lookup(TABLE)
+    alts = (("close the valve and look", 0.1), ("close up so and look", 0.5), ("look from the top", 0.1),
+            ("from the top", 0.3))
+    assert [t for t, _ in nbest.heaviest(alts, 2)] == ["close up so and look", "from the top"]
+    # equal weights keep pocketsphinx's order; empty and weightless transcripts never count
+    assert [t for t, _ in nbest.heaviest(alts + (("", 0.9), ("x y", 0.0)), 3)][2] == "close the valve and look"
+    assert nbest.probabilities(clf, alts, limit=2) == pytest.approx([0.5 / 0.8 * 0.7 + 0.3 / 0.8 * 0.05, 0.3 / 0.8 * 0.5,
+                                                                     0.5 / 0.8 * 0.3 + 0.3 / 0.8 * 0.45])
+    assert clf.seen[-1] == ["close up so and look", "from the top"]   # one classifier pass over two texts
+    many = tuple((f"close up so and look", 0.01) for _ in range(nbest.LIMIT + 5))
+    nbest.intent(clf, many)
+    assert len(clf.seen[-1]) == nbest.LIMIT

@@ -10,7 +10,7 @@ decoded with pocketsphinx's bundled US-English acoustic model::
     for u in microphone():                          # `arecord` on the default ALSA device (`stargazer listen`)
         ...
 
-Decoding (:class:`Decoding`).  Two things were added for #11; the first is on by default:
+Decoding (:class:`Decoding`).  Added for #11 (the first and the last are on by default):
 
 * **A noise floor.**  Digital silence (exact zeros, as in synthesised or gated audio) gives
   pocketsphinx's features log-energies of minus infinity, and the words next to it are lost.
@@ -33,6 +33,14 @@ Decoding (:class:`Decoding`).  Two things were added for #11; the first is on by
   default (``--nbest 40``); ``Decoding`` itself keeps ``nbest=0``, since the judging costs one
   classifier pass per distinct transcript (about 20 for 40 paths: 92 ms CPU p50 on an idle
   core, ~0.5 s on a loaded 2-core machine).
+
+* **A lighter language model** (``lm_weight`` 4.5, pocketsphinx's ``-lw``, default 6.5): the
+  instructor LM knows command phrases well, and at full weight it makes them up in garbled
+  speech.  With the 10-best judge of :mod:`stargazer.cues.nbest`, 72 clips each
+  (voices x speeds x noise as in ``stargazer bench cues``): ``speech_dev.tsv`` intent
+  0.764 -> 0.778, wrong cues 8 -> 5; ``speech_unseen.tsv`` 0.889 -> 0.889, 3 -> 2;
+  ``speech_fresh.tsv`` 0.764 -> 0.806, 4 -> 2.  Weight 9 instead: unseen 0.889 (5 wrong),
+  fresh 0.750 (6).
 
 ``PREVIOUS`` is the decoding before #11 (LM only, no floor): ``stargazer bench cues`` prints it
 beside ours.
@@ -92,10 +100,12 @@ class Decoding:
     commands: bool = False
     #: keep this many best hypotheses per segment as ``Utterance.alternatives`` (0 = the best only)
     nbest: int = 0
+    #: language-model weight against the acoustic model (pocketsphinx ``-lw``; None = its 6.5)
+    lm_weight: float | None = 4.5
 
 
-#: the decoding before #11: the LM alone, on the raw samples
-PREVIOUS = Decoding(noise_floor=0.0, commands=False)
+#: the decoding before #11: the LM alone, on the raw samples, at pocketsphinx's LM weight
+PREVIOUS = Decoding(noise_floor=0.0, commands=False, lm_weight=None)
 DEFAULT = Decoding()
 
 
@@ -138,22 +148,23 @@ def resample(x: np.ndarray, rate: int) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- decoding
-def _decoder(lm: str | Path):
-    """One pocketsphinx Decoder per language model, per process (loading takes ~1 s), with the
-    command keyphrase search added beside the LM (activated only while spotting)."""
+def _decoder(lm: str | Path, lm_weight: float | None = None):
+    """One pocketsphinx Decoder per language model and LM weight, per process (loading takes
+    ~1 s), with the command keyphrase search added beside the LM (activated only while spotting)."""
     from pocketsphinx import Decoder
 
     from . import grammar
 
-    key = str(lm)
+    key = (str(lm), lm_weight)
     with _LOCK:
         if key not in _DECODERS:
-            if key == "general":
-                d = Decoder(samprate=SAMPLE_RATE, loglevel="FATAL")
-            elif key == "instructor":
-                d = Decoder(samprate=SAMPLE_RATE, loglevel="FATAL", lm=str(INSTRUCTOR_LM), dict=str(INSTRUCTOR_DICT))
+            extra = {} if lm_weight is None else {"lw": float(lm_weight)}
+            if key[0] == "general":
+                d = Decoder(samprate=SAMPLE_RATE, loglevel="FATAL", **extra)
+            elif key[0] == "instructor":
+                d = Decoder(samprate=SAMPLE_RATE, loglevel="FATAL", lm=str(INSTRUCTOR_LM), dict=str(INSTRUCTOR_DICT), **extra)
             else:
-                d = Decoder(samprate=SAMPLE_RATE, loglevel="FATAL", lm=key)
+                d = Decoder(samprate=SAMPLE_RATE, loglevel="FATAL", lm=key[0], **extra)
             # every word of a phrase must be in the dictionary (the general one has them all)
             usable = [c for c in grammar.COMMANDS if all(d.lookup_word(w) for w in c.phrase.split())]
             if usable:
@@ -217,7 +228,7 @@ def _decode(pcm: bytes | np.ndarray, lm: str | Path, decoding: Decoding = DEFAUL
 
     x = np.frombuffer(pcm, np.int16) if isinstance(pcm, (bytes, bytearray, memoryview)) else np.asarray(pcm, np.int16)
     raw = _with_floor(x, decoding.noise_floor).tobytes()
-    d, has_kws = _decoder(lm)
+    d, has_kws = _decoder(lm, decoding.lm_weight)
     with _LOCK:
         _run(d, raw, None)
         hyp = d.hyp()

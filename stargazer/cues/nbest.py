@@ -28,6 +28,15 @@ cue 0.68 -> 0.75 s median; ~0.5 s CPU on a loaded 2-core machine).  Since a fals
 worse than a missed one and the wrong cues fell on three of the four files (56 -> 40 in all),
 ``stargazer listen`` judges over the 40 best by default; :class:`~stargazer.cues.asr.Decoding`
 keeps ``nbest=0`` (text only) for other callers.
+
+Only the :data:`LIMIT` (10) heaviest transcripts are judged (:func:`heaviest`): the tail of
+the 40 paths is one path per text, mostly function-word variants.  Same decodings, same
+classifier, the 72 clips of each report file (#11 session 7): ``speech_unseen.tsv`` intent
+0.875 -> 0.889, wrong cues 3 -> 3; ``speech_fresh.tsv`` 0.764 -> 0.764, wrong cues 5 -> 4;
+transcripts per clip 25 -> 10, but the judge's CPU only 530 -> 405 ms p50 per utterance
+(40 utterances of ``speech_unseen.tsv``, load average ~16 on 2 cores: a batch's fixed cost
+dominates).  Judging 5 or 20 instead:
+unseen 0.889 / 0.861, fresh 0.806 / 0.764 (wrong cues 4 / 4 and 3 / 5).
 """
 
 from __future__ import annotations
@@ -37,11 +46,23 @@ from typing import Sequence
 import numpy as np
 
 
-def probabilities(classifier, alternatives: Sequence[tuple[str, float]]) -> np.ndarray:
-    """The weighted mean of ``classifier.probabilities_batch`` over the transcripts
-    (weights renormalised over the non-empty ones), shape ``(len(classifier.classes),)``;
-    all ``none`` when no transcript has a letter."""
+#: the intent is judged over at most this many transcripts, the heaviest (see the module docstring)
+LIMIT = 10
+
+
+def heaviest(alternatives: Sequence[tuple[str, float]], limit: int = LIMIT) -> list[tuple[str, float]]:
+    """The ``limit`` heaviest transcripts that have a letter and a positive weight (on equal
+    weights the earlier one first, as pocketsphinx ranked them), heaviest first."""
     alts = [(t, float(w)) for t, w in alternatives if any(ch.isalpha() for ch in t) and w > 0]
+    order = sorted(range(len(alts)), key=lambda i: (-alts[i][1], i))
+    return [alts[i] for i in order[:max(1, limit)]]
+
+
+def probabilities(classifier, alternatives: Sequence[tuple[str, float]], limit: int = LIMIT) -> np.ndarray:
+    """The weighted mean of ``classifier.probabilities_batch`` over the ``limit`` heaviest
+    transcripts (:func:`heaviest`; weights renormalised over them), shape
+    ``(len(classifier.classes),)``; all ``none`` when no transcript has a letter."""
+    alts = heaviest(alternatives, limit)
     if not alts:
         p = np.zeros(len(classifier.classes))
         p[classifier.classes.index("none")] = 1.0
@@ -51,6 +72,6 @@ def probabilities(classifier, alternatives: Sequence[tuple[str, float]]) -> np.n
     return (w / w.sum()) @ P
 
 
-def intent(classifier, alternatives: Sequence[tuple[str, float]]) -> str:
+def intent(classifier, alternatives: Sequence[tuple[str, float]], limit: int = LIMIT) -> str:
     """The intent of :func:`probabilities` under the classifier's floors (``'none'`` below them)."""
-    return classifier.labels_from_probabilities(probabilities(classifier, alternatives)[None])[0]
+    return classifier.labels_from_probabilities(probabilities(classifier, alternatives, limit)[None])[0]
