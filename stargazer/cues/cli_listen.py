@@ -114,15 +114,6 @@ def run(args) -> int:
 
     n_best = max(0, int(getattr(args, "nbest", 0) or 0))
     decoding = Decoding(commands=bool(getattr(args, "commands", False)), nbest=n_best)
-    judge = None
-    if n_best:
-        from . import nbest
-        from .speech import IntentClassifier
-
-        clf = IntentClassifier.load_default()
-
-        def judge(u):
-            return nbest.intent(clf, u.alternatives or ((u.text, 1.0),))
     stream, close = _stream(args)
     if stream is None:
         try:
@@ -132,6 +123,21 @@ def run(args) -> int:
         close = heard.close
     else:
         heard = transcribe_stream(stream, lm=args.lm, decoding=decoding)
+    # the classifier loads once the source is known to work: a microphone that cannot record is
+    # one line at once, not after seconds of model loading
+    judge = None
+    if n_best:
+        from . import nbest
+        from .speech import IntentClassifier
+
+        try:
+            clf = IntentClassifier.load_default()
+        except BaseException:
+            close()  # the recorder stops with us
+            raise
+
+        def judge(u):
+            return nbest.intent(clf, u.alternatives or ((u.text, 1.0),))
     sock = None if args.no_send else socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     where = "" if sock is None else f" -> {args.to[0]}:{args.to[1]}"
     if not args.quiet:
