@@ -123,6 +123,11 @@ def action_ratios(ours: dict | None, base: dict | None) -> dict:
     return out
 
 
+def _ratio_cell(a, b, q, fmt: str, width: int) -> str:
+    """``ours | baseline (ratio)``, right-aligned in ``width``."""
+    return f"{_f(a, fmt) + ' | ' + _f(b, fmt) + ' (' + _f(q, '{:.2f}x') + ')':>{width}s}"
+
+
 def print_action(names: list[str], results: dict) -> bool:
     """The #14 action table, ours | baseline | ratio per scenario; True when every ratio meets its target."""
     t = ACTION_TARGETS
@@ -136,8 +141,7 @@ def print_action(names: list[str], results: dict) -> bool:
         cells = []
         for key, fmt, w in (("truth", "{:.2%}", 26), ("sensed", "{:.2%}", 26), ("jerk", "{:.0f}", 22),
                             ("distance", "{:.2f}", 22)):
-            a, b, q = r[key]
-            cells.append(f"{_f(a, fmt) + ' | ' + _f(b, fmt) + ' (' + _f(q, '{:.2f}x') + ')':>{w}s}")
+            cells.append(_ratio_cell(*r[key], fmt, w))
         print(f"{name:12s}" + "".join(cells))
         tr, jr = r["truth"][2], r["jerk"][2]
         if r["truth"][0] is not None:  # a take without action shots has nothing to compare
@@ -160,8 +164,7 @@ def print_action_footing(names: list[str], results: dict) -> bool:
         cells = []
         for key, scale, fmt in (("offset", 1000.0, "{:.1f}"), ("shot", 1.0, "{:.2%}")):
             a, b, q = r[key]
-            a, b = (None if a is None else a * scale), (None if b is None else b * scale)
-            cells.append(f"{_f(a, fmt) + ' | ' + _f(b, fmt) + ' (' + _f(q, '{:.2f}x') + ')':>26s}")
+            cells.append(_ratio_cell(None if a is None else a * scale, None if b is None else b * scale, q, fmt, 26))
         print(f"{name:12s}" + "".join(cells))
         if r["offset"][0] is not None:
             ok = ok and r["offset"][2] is not None and r["offset"][2] <= t["framing_ratio"]
