@@ -18,6 +18,26 @@ def sim():
         yield s
 
 
+@pytest.fixture(autouse=True)
+def _close_arms(monkeypatch):
+    """Every FrankyBackend a test opens is closed when it ends, failed or not: franky-sim serves one
+    client, and an arm kept alive by a failed test's traceback made the next test's connect wait
+    (CI hung on test_waypoint_mode_uses_frankys_ruckig)."""
+    from stargazer.robot import franky_backend
+
+    opened = []
+    init = franky_backend.FrankyBackend.__init__
+
+    def tracked(self, *a, **k):
+        init(self, *a, **k)
+        opened.append(self)
+
+    monkeypatch.setattr(franky_backend.FrankyBackend, "__init__", tracked)
+    yield
+    for arm in opened:
+        arm.close()
+
+
 def test_start_asks_first_and_refusal_keeps_the_arm_still(sim):
     from stargazer.robot.franky_backend import FrankyBackend
 
@@ -156,3 +176,18 @@ def test_close_lets_go_of_the_connection_so_another_client_can_connect(sim):
     assert not t.is_alive() and "arm" in got
     assert np.all(np.isfinite(got["arm"].state().q))
     got["arm"].close()
+
+
+def test_a_franka_that_never_answers_is_a_backend_error_not_a_hang():
+    import threading
+    import types
+
+    from stargazer.robot.franky_backend import _connect
+
+    held = threading.Event()  # a robot another client holds: libfranka's connect waits for it
+    fake = types.SimpleNamespace(Robot=lambda host, realtime_config: held.wait())
+    try:
+        with pytest.raises(BackendError, match="no answer in 0.2 s"):
+            _connect(fake, "10.0.0.2", None, 0.2)
+    finally:
+        held.set()

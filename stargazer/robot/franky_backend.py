@@ -68,6 +68,29 @@ def _describe(err: BaseException) -> str:
     return f"{type(err).__name__}: {msg}{hint}"
 
 
+def _connect(franky, host: str, rt, timeout: float):
+    """``franky.Robot(host)``, or a :class:`BackendError` when it fails or gives no answer within
+    ``timeout`` s: libfranka waits forever for a robot that another client still holds (a second
+    client blocked a test run on franky-sim until CI's limit)."""
+    box: dict = {}
+
+    def attempt():
+        try:
+            box["robot"] = franky.Robot(host, realtime_config=rt)
+        except Exception as err:  # franky raises its own exception types
+            box["error"] = err
+
+    th = threading.Thread(target=attempt, name="sg-franky-connect", daemon=True)
+    th.start()
+    th.join(timeout)
+    if th.is_alive():
+        raise BackendError(f"cannot connect to the Franka at {host}: no answer in {timeout:g} s "
+                           "(is another client still connected to it?)")
+    if "error" in box:
+        raise BackendError(f"cannot connect to the Franka at {host}: {_describe(box['error'])}") from box["error"]
+    return box["robot"]
+
+
 class FrankyBackend:
     """A Franka arm as a :class:`~stargazer.robot.backend.Backend`."""
 
@@ -91,6 +114,7 @@ class FrankyBackend:
         stiffness=(600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0),
         kin=None,
         dt: float = 0.001,
+        connect_timeout: float = 30.0,
     ):
         import franky  # only when a Franka is used
 
@@ -128,10 +152,7 @@ class FrankyBackend:
         #: set to a list to record (robot time, index of the sample sent) per feeder cycle
         self.trace: list | None = None
         rt = franky.RealtimeConfig.Ignore if allow_no_realtime else franky.RealtimeConfig.Enforce
-        try:
-            self.robot = franky.Robot(host, realtime_config=rt)
-        except Exception as err:  # franky raises its own exception types
-            raise BackendError(f"cannot connect to the Franka at {host}: {_describe(err)}") from err
+        self.robot = _connect(franky, host, rt, connect_timeout)
         try:
             if self.robot.has_errors:
                 self.robot.recover_from_errors()
