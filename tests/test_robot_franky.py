@@ -66,13 +66,18 @@ def test_session_reaches_the_planned_configurations(sim, kin):
     arm.start(NEUTRAL_Q)
     sm = JointSmoother(kin.limits, NEUTRAL_Q)
     waypoints = [NEUTRAL_Q + 0.2 * np.sin(0.4 * k) * np.array([1, 0.5, 1, 0.5, 1, 1, 1.0]) for k in range(1, 16)]
-    errors = []
+    errors, told = [], []
+    arm.trace = []  # (robot time, index of the sample the feeder sent)
     for wp in waypoints:
         sm.set_target(wp)
         for _ in range(100):
             o = sm.update()
             arm.command(o.q, o.dq)
-        errors.append(np.abs(arm.state().q - o.q).max())  # the arm vs. what it was told ~50 ms ago
+            told.append(o.q)
+        # the arm against the sample the feeder last sent it (not the newest queued one, which is up
+        # to the 50 ms buffer ahead, and further on a loaded machine: at load 5 that read 0.09 rad)
+        q = arm.state().q
+        errors.append(np.abs(q - told[arm.trace[-1][1]]).max())
     for _ in range(800):
         o = sm.update()
         arm.command(o.q, o.dq)
