@@ -84,7 +84,9 @@ def test_raw_audio_on_stdin_is_heard_and_sent(closer_wav):
     try:
         pcm = np.concatenate([np.zeros(8000, np.int16), read_wav(closer_wav), np.zeros(16000, np.int16)])
         p = listen("--raw", "-", "--to", f"127.0.0.1:{src.ports['json']}", stdin=subprocess.PIPE)
-        out, err = p.communicate(pcm.tobytes(), timeout=120)
+        # the bound only catches a hang (pytest-timeout backs it): listen loads pocketsphinx and the intent
+        # classifier first, which took 196 s in all at load 30 and ran past 120 s at load 16 with a burner
+        out, err = p.communicate(pcm.tobytes(), timeout=600)
         assert p.returncode == 0, err
         assert b"1 utterance heard, sent -> 127.0.0.1:" in err
         heard = []

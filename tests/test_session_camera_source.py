@@ -30,7 +30,12 @@ def test_a_video_of_a_person_drives_a_live_session_and_replays(tmp_path):
     assert rec["/session/meta"][0]["source"].startswith("camera")
     frames = rec["/instructor"]
     with_body = [f for f in frames if "head" in f.get("joints", {}) and "wrist_right" in f.get("joints", {})]
-    assert len(with_body) >= 10  # MediaPipe found the person frame after frame
+    # MediaPipe found the person frame after frame. A live source drops the frames it cannot keep up with,
+    # so how many frames an 8 s take processes, and how far apart they lie in the clip, depends on the
+    # load: 11 of 12 frames had a body at load 20, 10 of 16 at load 30, 6 in all at load 16 with a CPU
+    # burner. The test asks for a few bodies and for most frames, not for a count that needs an idle CPU
+    # (the clip without a visible person below gets none).
+    assert len(with_body) >= 3 and len(with_body) >= 0.5 * len(frames), (len(with_body), len(frames))
     heads = np.array([f["joints"]["head"] for f in with_body])
     # in the robot base frame, on the instructor's side of the bench and above the table (uncalibrated camera guess)
     assert np.all(np.isfinite(heads)) and np.all(heads[:, 0] > 0.6) and np.all(np.abs(heads[:, 1]) < 1.0)
