@@ -52,7 +52,8 @@ FLAGS: dict[str, str] = {
 POINTS: dict[str, str] = {
     "head": "the head joint (proxy for the face)",
     "eyes": "estimated eye position (head lowered slightly)",
-    "hands_mid": "midpoint of both hand tips",
+    "hands_mid": "midpoint of the hand tips at work: a hand farther than hands.apart from the other counts less, "
+                 "down to 0 at apart + apart_fade (stargazer/cues/working_hands.py); both within it: their midpoint",
     "pointing_focus": "what the pointing finger's ray (wrist -> tip) meets: a prop's centre or a table point; "
                       "the paper's point 0.12 m beyond the fingertip when it meets nothing (detectors.yaml "
                       "pointing.focus)",
@@ -70,6 +71,7 @@ POINTS: dict[str, str] = {
 #: scalar or vector values
 VALUES: dict[str, str] = {
     "hands_spread": "mean hand distance to their centroid over the last 5 s, m, clipped to [0.10, 0.25]",
+    "hands_mid_weights": "weight of the left and right tip in hands_mid, (2,) (0: missing or away from the work)",
     "torso_normal": "ground-plane unit vector the camera should look along to face the shoulders (2,)",
     "sweep_direction": "ground-plane unit vector of the finger trace (2,)",
     "sweep_speed": "horizontal fingertip speed, m/s",

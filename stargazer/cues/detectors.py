@@ -32,6 +32,7 @@ from .detect_speech import SpeechIntents
 from .params import DetectorParams
 from .state import SIDES, InstructorState
 from .sweep_aim import SweepAim
+from .working_hands import WorkingHands
 
 
 class CueDetector:
@@ -52,6 +53,8 @@ class CueDetector:
         self.estimate = HandEstimate(_landmark_camera(p) if p.hands.landmarks == "fuse" else None,
                                      p.hands.joint_sigma, p.hands.landmark_px, p.hands.landmark_gate,
                                      p.hands.tip_accel, p.hands.tip_lead_s)
+        #: the weight of each hand in ``hands_mid``: a hand that leaves the other counts less (#14)
+        self.working = WorkingHands(p.hands.apart, p.hands.apart_fade, p.hands.work_memory_s, p.hands.apart_ahead_s)
         self.spread = HandSpread(p.hands.window_s, p.hands.spread_min, p.hands.spread_max, p.hands.spread_default)
         self.torso = Torso(p.torso.time_constant_s, p.torso.min_shoulder_width)
         self.pointing = Pointing(pointing_classifier, p.pointing.threshold, p.pointing.release_threshold,
@@ -139,10 +142,11 @@ class CueDetector:
             if shown[s] is not None:
                 points[f"fingertip_{s}"] = shown[s]
         if shown["left"] is not None and shown["right"] is not None:
-            points["hands_mid"] = 0.5 * (shown["left"] + shown["right"])
-            points["fingertip_mid"] = points["hands_mid"].copy()
-        elif shown["left"] is not None or shown["right"] is not None:
-            points["hands_mid"] = (shown["left"] if shown["left"] is not None else shown["right"]).copy()
+            points["fingertip_mid"] = 0.5 * (shown["left"] + shown["right"])
+        weights = self.working.update(t, shown["left"], shown["right"])
+        if self.working.mid is not None:  # the hands at work (a hand that leaves the other counts less)
+            points["hands_mid"] = self.working.mid.copy()
+            values["hands_mid_weights"] = weights
         values["hands_spread"] = self.spread.update(t, tips["left"], tips["right"])
 
         raised = self.raise_hand.update(state, self.hands)

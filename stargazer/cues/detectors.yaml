@@ -8,6 +8,11 @@ hands:
   spread_max: 0.25
   spread_default: 0.15     # until window_s of data exists
   hold_missing_s: 0.5      # a lost hand keeps its last position this long (never the other hand's)
+  apart: 0.40              # hands_mid: a hand farther than this from the other one leaves the work (raised, behind
+                           # the back, pointing away): its weight fades to 0 over apart_fade (m; working_hands.py, #14)
+  apart_fade: 0.15
+  apart_ahead_s: 0.3       # ... at the distance the tips will have this far ahead (their parting or closing speed)
+  work_memory_s: 1.5       # where the hands have been working (hands_mid smoothed): the hand farther from it leaves
   landmarks: off           # hand tips (the action shot's hands_mid): 'fuse' = the skeleton's tip moved onto the
                            # gesture webcam's fingertip ray (landmark_camera), 'off' = the skeleton alone (off: on
                            # smoke it raised the action camera's jerk to 0.52x the baseline's; SHOTS.md, #14)

@@ -9,7 +9,8 @@ the session also knows the truth, so it scores the camera against the true subje
 The subject is ``cue point + shot offset``; its cue point is built from anchor points (both
 fingertips for ``hands_mid``, the head for ``eyes`` ...).  The true subject is the request's
 subject moved by the anchors' sensing error: ``subject + mean(true anchors) - mean(sensed
-anchors)``.  Props and fixed points are where they are; other points are not scored.
+anchors)``; for ``hands_mid`` the mean is weighted as the cue weighs its tips (``hands_mid_weights``:
+a hand that has left the work counts less, or not at all, :mod:`stargazer.cues.working_hands`).  Props and fixed points are where they are; other points are not scored.
 
 ``pointing_focus`` is scored against what the finger truly points at: the truth's
 ``targets[side]`` (what a simulated instructor's held ``point``/``sweep`` ray meets, for the whole
@@ -47,6 +48,17 @@ def _anchors(name: str, cues) -> list[str]:
     return []
 
 
+def _weights(name: str, names: list[str], cues) -> list[float] | None:
+    """The anchors' weights for ``hands_mid`` (the cue value ``hands_mid_weights``, left then right;
+    :class:`~stargazer.cues.working_hands.WorkingHands`), None for an equal mean."""
+    w = cues.value("hands_mid_weights") if name == "hands_mid" else None
+    if w is None or len(w) != 2:
+        return None
+    by = {"fingertip_left": float(w[0]), "fingertip_right": float(w[1])}
+    out = [by.get(n, 0.0) for n in names]
+    return out if sum(out) > 0 else None
+
+
 def true_subject(request, cues, truth, scene=None) -> np.ndarray | None:
     """The true position of ``request.subject``, or None (no truth, or a point it cannot map)."""
     if request is None or truth is None or cues is None:
@@ -65,11 +77,16 @@ def true_subject(request, cues, truth, scene=None) -> np.ndarray | None:
         if aimed is not None:
             return aimed
     names = _anchors(name, cues)
+    weights = _weights(name, names, cues)
+    if weights is not None:  # hands_mid weighs the hands at work: so does its sensing error
+        names = [n for n, w in zip(names, weights) if w > 0]
+        weights = [w for w in weights if w > 0]
     sensed = [cues.point(n) for n in names]
     real = [truth.joints.get(_JOINT[n]) for n in names]
     if not names or any(p is None for p in sensed) or any(p is None for p in real):
         return None
-    out = subject + np.mean(np.asarray(real, float), axis=0) - np.mean(np.asarray(sensed, float), axis=0)
+    error = np.asarray(real, float) - np.asarray(sensed, float)
+    out = subject + np.average(error, axis=0, weights=weights)
     return out if np.all(np.isfinite(out)) else None
 
 
