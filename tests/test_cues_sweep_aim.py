@@ -91,7 +91,7 @@ def test_a_lost_wrist_leaves_the_tip_line_measured():
 def test_withdrawing_holds_the_line_from_before_the_withdrawal():
     s = SweepAim()
     out = []
-    for t, tip, wrist, truth in _sweep(0, t_stop=5.0):
+    for t, tip, wrist, truth in _sweep(0, t_stop=1.5):  # the sweep ends, the hand goes back
         back = t >= 1.5
         p, v = s.update(t, tip, wrist, sweeping=True, aim=truth, withdrawing=back)
         out.append((t, p, v, truth))
@@ -100,6 +100,21 @@ def test_withdrawing_holds_the_line_from_before_the_withdrawal():
     expect = at[min(at, key=lambda x: abs(x - 1.3))]  # the line 0.2 s before the withdrawal
     for t, p, v in held:
         assert np.linalg.norm(p - expect) < 0.015 and np.allclose(v, 0.0)
+
+
+def test_a_withdrawal_latch_while_the_sweep_moves_on_is_not_believed():
+    """PointingFocus's pull-back latch can fire while the finger sweeps on, when the finger is
+    turned against the sweep (a mini clay take: held 13 cm behind the hand for 0.8 s): the points
+    moving on along the line from the withdrawn hold start a new line instead."""
+    for seed in range(5):
+        s = SweepAim()
+        late = []
+        for t, tip, wrist, truth in _sweep(seed, t_stop=3.0):
+            p, v = s.update(t, tip, wrist, sweeping=t >= 0.5, aim=truth, withdrawing=1.5 <= t < 2.5)
+            if 1.8 <= t < 2.5:
+                late.append((np.linalg.norm(p - truth), v))
+        assert max(e for e, _ in late) < 0.025, (seed, max(e for e, _ in late))
+        assert all(abs(-v[1] - SPEED) < 0.08 for _, v in late)
 
 
 def test_the_truck_shot_takes_the_cue_velocity_of_its_subject():

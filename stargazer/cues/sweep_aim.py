@@ -23,7 +23,9 @@ When the fingertip stops (a CUSUM of how far its new points fall behind the line
 ``stop_sigmas``), the point holds where the line was as they began to fall behind; while the
 hand withdraws (``withdrawing``: :attr:`~stargazer.cues.detect_pointing.PointingFocus.withdrawing`)
 it holds where the line was 0.2 s before (where the withdrawal began): a constant-velocity line
-would carry on past the end of the sweep.  Points moving on along the sweep from a hold start a
+would carry on past the end of the sweep.  A withdrawal latch while the points move on along the
+line (a finger turned against its sweep reads as pulling back) is not believed: the same forward
+test as after a stop starts a new line, until the latch lets go.  Points moving on along the sweep from a hold start a
 new line, as does a new ``sweep`` edge; :meth:`reset` (the point ended) forgets it all.
 """
 
@@ -88,6 +90,7 @@ class SweepAim:
         self._outs: deque = deque()  # (t, point) the line gave over the last 0.5 s
         self._was = False
         self._edge = -np.inf  # when the line started
+        self._moving_on = False  # the points moved on along the sweep while a withdrawal was latched
 
     @property
     def active(self) -> bool:
@@ -127,13 +130,25 @@ class SweepAim:
             self._start(t)
         if self._since is None or aim is None:
             return aim, None
-        if withdrawing and t - self._edge >= self.fresh_s - 1e-9:
+        if not withdrawing:
+            self._moving_on = False
+        if withdrawing and t - self._edge >= self.fresh_s - 1e-9 and not self._moving_on:
             if self._withdrawn is None:  # where the line was as the withdrawal began (0.2 s back)
                 if self._hold is not None:
                     self._withdrawn = self._hold.copy()
                 else:
                     self._withdrawn = next((p for tt, p in self._outs if tt >= t - 0.2 - 1e-9),
                                            np.asarray(aim, float)).copy()
+                self._cusum, self._tau = 0.0, None
+            elif z is not None and self._fit is not None and self._fit[0] < t:
+                v = self._fit[2]
+                speed = float(np.linalg.norm(v))
+                if speed > self.min_speed and self._test(t, float((z - self._withdrawn) @ v) / (speed * self.noise)):
+                    # the points move on along the sweep: the latch was the finger's angle to the
+                    # sweep, not a withdrawal (a new line; believed again once it lets go)
+                    self._moving_on, self._withdrawn = True, None
+                    self._start(t)
+                    return self.update(t, None, None, sweeping, aim, withdrawing)
             return self._withdrawn.copy(), np.zeros(3)
         self._withdrawn = None
         if self._hold is not None:
