@@ -100,3 +100,36 @@ def test_the_cut_bound_ends_cut_s_after_the_change(planner):
     jump = CameraRequest(shot="b", subject=np.array([1.1, -0.3, 0.05]), look_dir=np.array([1.0, 0.0]))
     _, acc = _plan_acc(pl, q, dq, jump, 2.0)
     assert np.all(acc <= track + 1e-6)
+
+
+def _stop_errors(kin, pl, stop_framing: float, zoom: float, ticks: int = 14, after: int = 4) -> list[float]:
+    """Closed loop on a steady sweep whose stop is known at tick ``ticks``, 0.15 s after the finger
+    stopped (the point then holds where it stopped, velocity 0): the framing error of the
+    ``after`` ticks that follow."""
+    pl.config.truck_stop_framing = stop_framing
+    pl.reset(NEUTRAL_Q)
+    q, dq, errs = NEUTRAL_Q.copy(), np.zeros(7), []
+    end = S0 + V * (0.1 * ticks - 0.15)
+    for i in range(ticks + after):
+        t = 0.1 * i
+        req = dataclasses.replace(_truck(t), zoom=zoom)
+        if i >= ticks:  # the sweep ended (known one tick late): the point holds at its end
+            req = dataclasses.replace(req, subject=end, subject_velocity=np.zeros(3))
+        r = pl.update(PlannerInput(t=t, q=q, dq=dq, request=req))
+        assert r.status == "ok"
+        q, dq = r.q, r.dq
+        if i >= ticks:
+            errs.append(framing_error(kin.camera_pose(q), req, subject=end))
+    return errs
+
+
+def test_a_truck_turns_back_to_the_end_of_the_sweep_at_once(kin, planner):
+    """When the sweep stops, the camera (which ran on with it for a tick, as the stop is known late)
+    turns back to the end of the sweep within a tick instead of two or three: the plan weighs framing
+    more for ``truck_stop_s`` (#14: clay's truck, at tight framing, 12 % of the width off the tick
+    after the stop was known)."""
+    for zoom in (1.0, 2.0):
+        quick, slow = _stop_errors(kin, planner, 4.0, zoom), _stop_errors(kin, planner, 1.0, zoom)
+        # zoom 1: 3.4 % then 0.6 % of the width against 5.7 % then 2.3 %; zoom 2: 2.9 / 0.1 % against 6.1 / 1.3 %
+        assert quick[0] < 0.7 * slow[0] and quick[1] < 0.5 * slow[1], (zoom, quick, slow)
+        assert max(quick[1:]) < 0.01

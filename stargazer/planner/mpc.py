@@ -134,6 +134,15 @@ class PlannerConfig:
     #: velocity penalty).  False: a truck is planned like any tracked subject
     truck_follow: bool = True
     truck_latency: float = 0.05
+    #: a truck whose subject stops (its velocity falls from above ``truck_stop_speed`` m/s to at most
+    #: that: the sweep ended, the point holds) weighs framing by ``truck_stop_framing`` for
+    #: ``truck_stop_s``, so the camera turns back to the end of the sweep at once (#14: the plan made
+    #: the tick before the stop was known ran on with the sweep, 16 % of the width past its end on
+    #: clay at tight framing; under the usual weights the camera took two more ticks to turn back,
+    #: 12 % at the first; the acceleration bound was not what held it).  1: no change
+    truck_stop_framing: float = 4.0
+    truck_stop_s: float = 0.3
+    truck_stop_speed: float = 0.05
     #: weight of the orbit reference term (used when movement == "orbit")
     orbit_weight: float = 20.0
     level_weight: float = 50.0
@@ -268,6 +277,16 @@ class CameraPlanner:
         #: the last request's shot, and when it changed (a cut: :attr:`PlannerConfig.cut_s`)
         self._shot: str | None = None
         self._cut_t = -math.inf
+        self._truck_speed = 0.0  # the last request's truck subject speed (0: not a truck)
+        self._stop_t = -math.inf  # when a truck's subject last stopped (:attr:`PlannerConfig.truck_stop_framing`)
+
+    def _truck_stopped(self, req: CameraRequest) -> bool:
+        """True when ``req`` is a truck whose subject has just stopped (:attr:`PlannerConfig.truck_stop_framing`)."""
+        cfg = self.config
+        vs = np.asarray(req.subject_velocity, float)
+        speed = float(np.linalg.norm(vs)) if req.movement == "truck" and np.all(np.isfinite(vs)) else 0.0
+        was, self._truck_speed = self._truck_speed, speed
+        return bool(cfg.truck_follow and req.movement == "truck" and was > cfg.truck_stop_speed >= speed)
 
     def fail_next(self, n: int = 1) -> None:
         """Test hook: make the next ``n`` solves fail as if the solver had timed out."""
@@ -286,6 +305,8 @@ class CameraPlanner:
         warm = self._shifted(q0)
         if req.shot != self._shot:
             self._shot, self._cut_t = req.shot, float(inp.t) if self._shot is not None else -math.inf
+        if self._truck_stopped(req):
+            self._stop_t = float(inp.t)
         self._lbg, self._ubg = self._gbounds[int(float(inp.t) - self._cut_t < cfg.cut_s)]
         t_start = time.perf_counter()
         status = "ok"
@@ -820,13 +841,14 @@ class CameraPlanner:
         put("vref", vs if trucking and np.all(np.isfinite(vs)) else np.zeros(3))
         put("D", D)
         put("sinp", math.sin(pitch) if pitch is not None else 0.0)
+        stopping = trucking and float(t) - self._stop_t < cfg.truck_stop_s - 1e-9
         put("w_smooth", w.smooth)
         put("w_dist", w_dist)
         put("w_pitch", w_pitch)
         put("w_orient", w_orient)
         # the framing residual is an angle; what the viewer sees is that angle over the frame's
         # half-width, so a zoomed-in shot weighs it by (tan(fov_1x / 2) / tan(fov / 2))^2 = zoom^2
-        put("w_frame", w.framing * _zoom_gain(req))
+        put("w_frame", w.framing * _zoom_gain(req) * (cfg.truck_stop_framing if stopping else 1.0))
         put("w_level", cfg.level_weight)
         put("w_ref", w_ref)
         put("ref", refs)
