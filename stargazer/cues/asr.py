@@ -149,8 +149,9 @@ def resample(x: np.ndarray, rate: int) -> np.ndarray:
 
 # ---------------------------------------------------------------------- decoding
 def _decoder(lm: str | Path, lm_weight: float | None = None):
-    """One pocketsphinx Decoder per language model and LM weight, per process (loading takes
-    ~1 s), with the command keyphrase search added beside the LM (activated only while spotting)."""
+    """(decoder, has keyphrases, initial cepstral mean): one pocketsphinx Decoder per language
+    model and LM weight, per process (loading takes ~1 s), with the command keyphrase search
+    added beside the LM (activated only while spotting)."""
     from pocketsphinx import Decoder
 
     from . import grammar
@@ -175,7 +176,7 @@ def _decoder(lm: str | Path, lm_weight: float | None = None):
                     d.add_kws(_KWS, path)
                 finally:
                     os.unlink(path)
-            _DECODERS[key] = (d, bool(usable))
+            _DECODERS[key] = (d, bool(usable), d.get_cmn())
         return _DECODERS[key]
 
 
@@ -186,7 +187,11 @@ def _with_floor(pcm: np.ndarray, sd: float) -> np.ndarray:
     return np.clip(np.round(pcm + rng.normal(0.0, sd, len(pcm))), -32768, 32767).astype(np.int16)
 
 
-def _run(d, raw: bytes, search: str | None):
+def _run(d, raw: bytes, search: str | None, cmn: str):
+    """Decode ``raw`` from the cepstral mean ``cmn``: the feature state is rebuilt first (0.2 ms),
+    since ``set_cmn`` alone leaves the live CMN's running sums of earlier audio in place."""
+    d.reinit_feat()
+    d.set_cmn(cmn)
     d.activate_search(search)
     d.start_utt()
     d.process_raw(raw, full_utt=True)
@@ -221,26 +226,35 @@ def _alternatives(d, best: str, n: int) -> tuple[tuple[str, float], ...]:
     return tuple((t, c / total) for t, c in count.most_common())
 
 
-def _decode(pcm: bytes | np.ndarray, lm: str | Path, decoding: Decoding = DEFAULT) -> tuple[str, tuple]:
-    """(transcript, alternatives) of one speech segment; alternatives are empty unless
-    ``decoding.nbest``."""
+def _decode(pcm: bytes | np.ndarray, lm: str | Path, decoding: Decoding = DEFAULT,
+            cmn: str | None = None) -> tuple[str, tuple, str]:
+    """(transcript, alternatives, cepstral mean after it) of one speech segment, decoded from
+    the cepstral mean ``cmn`` (None: the decoder's initial one); alternatives are empty unless
+    ``decoding.nbest``.
+
+    pocketsphinx adapts its cepstral mean (live CMN) at every utterance it decodes, so a shared
+    decoder's text for a segment would depend on whatever audio it decoded before (another
+    stream, another decoding of the bench, the keyphrase pass).  The mean is therefore kept by
+    the caller, one per audio stream, and set before each pass."""
     from . import grammar
 
     x = np.frombuffer(pcm, np.int16) if isinstance(pcm, (bytes, bytearray, memoryview)) else np.asarray(pcm, np.int16)
     raw = _with_floor(x, decoding.noise_floor).tobytes()
-    d, has_kws = _decoder(lm, decoding.lm_weight)
+    d, has_kws, cmn0 = _decoder(lm, decoding.lm_weight)
+    start = cmn if cmn is not None else cmn0
     with _LOCK:
-        _run(d, raw, None)
+        _run(d, raw, None, start)
+        after = d.get_cmn()
         hyp = d.hyp()
         text = " ".join(hyp.hypstr.split()) if hyp is not None else ""
         alts = _alternatives(d, text, decoding.nbest) if decoding.nbest > 0 else ()
         if not (decoding.commands and has_kws):
-            return text, alts
+            return text, alts, after
         words = _segments(d)
-        _run(d, raw, _KWS)
+        _run(d, raw, _KWS, start)   # the keyphrase pass hears the segment as the LM pass did
         spots = _segments(d)
         d.activate_search(None)
-    return (grammar.merge(words, spots) if spots else text), alts
+    return (grammar.merge(words, spots) if spots else text), alts, after
 
 
 def transcribe_stream(stream: BinaryIO, *, lm: str | Path = "instructor", t0: float = 0.0,
@@ -248,13 +262,16 @@ def transcribe_stream(stream: BinaryIO, *, lm: str | Path = "instructor", t0: fl
     """Raw 16 kHz mono 16-bit PCM from a file-like -> Utterances, yielded as each one ends.
 
     Empty recognitions (noise) are skipped.  ``vad_mode`` 0-3 is the segmenter's
-    aggressiveness (3 drops the most non-speech).
+    aggressiveness (3 drops the most non-speech).  The recogniser's cepstral mean adapts from
+    segment to segment of this stream and starts afresh for each stream, so the same audio
+    always gives the same text, whatever was decoded before it.
     """
     from pocketsphinx import Segmenter
 
     seg = Segmenter(sample_rate=SAMPLE_RATE, vad_mode=vad_mode)
+    cmn = None
     for s in seg.segment(stream):
-        text, alts = _decode(s.pcm, lm, decoding)
+        text, alts, cmn = _decode(s.pcm, lm, decoding, cmn)
         if text:
             yield Utterance(text, t0 + float(s.start_time), t0 + float(s.end_time), alternatives=alts)
 
