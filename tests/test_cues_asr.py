@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import wave
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -163,3 +164,20 @@ def test_the_lm_weight_is_part_of_the_decoding(monkeypatch):
     asr._decode(np.zeros(1600, np.int16), "instructor", asr.Decoding(lm_weight=5.0))
     asr._decode(np.zeros(1600, np.int16), "instructor", asr.PREVIOUS)
     assert seen == [("instructor", 5.0), ("instructor", None)]
+
+
+def test_the_same_audio_gives_the_same_text_whatever_was_decoded_before():
+    """pocketsphinx adapts its cepstral mean at every utterance; a shared decoder must not carry
+    one stream's mean into the next (the bench's figures depended on the order of its clips:
+    before the fix, two of these six clips were heard differently in reverse order)."""
+    require_system("espeak-ng", "espeak-ng")
+    from stargazer.cues.asr import Decoding, transcribe_pcm
+    from stargazer.cues.mlbench import _spoken_rows
+    from stargazer.cues.spoken import spoken_set
+
+    rows = _spoken_rows(Path(__file__).resolve().parents[1] / "stargazer" / "cues" / "models" / "speech_fresh.tsv", 24)[:2]
+    clips = list(spoken_set(rows))      # 2 sentences x 3 voices, clean and in noise, as in `bench cues`
+    dec = Decoding(nbest=10)
+    forward = [transcribe_pcm(c.pcm, decoding=dec) for c in clips]
+    backward = [transcribe_pcm(c.pcm, decoding=dec) for c in clips[::-1]][::-1]
+    assert all(forward) and forward == backward
