@@ -8,7 +8,11 @@ ordinary work (no gestures).  Classifier and speech P/R come from the CUES-ML he
 ``stargazer.cues.mlbench`` when present, and so does the ASR table: ``--asr-sentences`` of
 ``--asr-file`` (default ``speech_unseen.tsv``) spoken by three espeak-ng voices at 140-200
 wpm, clean and in workshop noise at 20/15/10 dB, decoded by ours and by the LM-only decoding
-before #11, with word and intent accuracy per voice x speed x noise and end of speech -> cue.
+before #11, with word and intent accuracy per voice x speed x noise and end of speech -> cue;
+a third column judges ours over the ``--asr-nbest`` (default 40) best transcripts, as
+``stargazer listen`` does by default, so that column is the shipped recogniser's figure.
+Every clip is decoded as a stream of its own (:func:`stargazer.cues.asr.transcribe_pcm`), so
+a clip's text does not depend on the clips or decodings before it.
 """
 
 from __future__ import annotations
@@ -19,6 +23,8 @@ import sys
 
 import numpy as np
 
+from .nbest import PATHS as _PATHS
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seeds", type=int, default=3, help="simulated takes per gesture (default 3)")
@@ -27,8 +33,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="ASR: sentences spoken by each of the 3 voices (default 24: 72 clips, ~2-5 min; 0 = the whole file)")
     parser.add_argument("--asr-file", metavar="TSV", default=None,
                         help="ASR: labelled sentences to speak (default models/speech_unseen.tsv)")
-    parser.add_argument("--asr-nbest", type=int, default=0, metavar="N",
-                        help="ASR: also judge the intent over pocketsphinx's N best transcripts (a third column)")
+    parser.add_argument("--asr-nbest", type=int, default=_PATHS, metavar="N",
+                        help=f"ASR: also judge the intent over pocketsphinx's N best transcripts, as `stargazer "
+                             f"listen` does (a third column; default {_PATHS}, listen's default; 0: 1-best only)")
 
 
 _GESTURES = {

@@ -28,6 +28,8 @@ import sys
 import time
 from typing import BinaryIO
 
+from .nbest import PATHS as _PATHS
+
 
 def _address(text: str) -> tuple[str, int]:
     host, sep, port = text.rpartition(":")
@@ -50,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--commands", action="store_true",
                         help="also spot the command phrases of stargazer.cues.grammar beside the LM (off: on held-out "
                              "speech it added wrong cues and no accuracy)")
-    parser.add_argument("--nbest", type=int, default=40, metavar="N",
+    parser.add_argument("--nbest", type=int, default=_PATHS, metavar="N",
                         help="judge the intent here over pocketsphinx's N best transcripts and send it with the "
                              "utterance (default 40: it cut wrong cues on 3 of 4 spoken test files, 56 -> 40 in "
                              "all, for ~0.1 s CPU per utterance on an idle core; 0: send the text only and let "

@@ -46,6 +46,9 @@ from typing import Sequence
 import numpy as np
 
 
+#: pocketsphinx's best paths decoded per utterance where the n-best judge is on by default
+#: (``stargazer listen --nbest``, ``stargazer bench cues --asr-nbest``)
+PATHS = 40
 #: the intent is judged over at most this many transcripts, the heaviest (see the module docstring)
 LIMIT = 10
 
