@@ -40,7 +40,17 @@ Decoding (:class:`Decoding`).  Added for #11 (the first and the last are on by d
   (voices x speeds x noise as in ``stargazer bench cues``): ``speech_dev.tsv`` intent
   0.764 -> 0.778, wrong cues 8 -> 5; ``speech_unseen.tsv`` 0.889 -> 0.889, 3 -> 2;
   ``speech_fresh.tsv`` 0.764 -> 0.806, 4 -> 2.  Weight 9 instead: unseen 0.889 (5 wrong),
-  fresh 0.750 (6).
+  fresh 0.750 (6).  (Those figures came from decoders that carried their cepstral mean from
+  clip to clip; see below.  Each clip as its own stream, 10-best judge, lw 4.5, 72 clips:
+  unseen 0.875 / 4 wrong, fresh 0.792 / 3, blind 0.806 / 7, dev 0.778 / 5, holdout 0.792 / 3.)
+
+* **One cepstral mean per stream.**  pocketsphinx adapts its cepstral mean (live CMN) at every
+  utterance, and ``set_cmn`` alone leaves the running sums in place, so a shared decoder heard
+  a clip differently depending on what it had decoded before (the bench's figures moved with
+  the order of its clips and decodings: 2 of 6 clips changed text in reverse order).  Each
+  pass now rebuilds the feature state (``reinit_feat``, 0.2 ms) and starts from the stream's
+  own mean: the decoder's initial one for the first segment, then the mean after the previous
+  segment of the same stream.  A microphone stream adapts as before.
 
 ``PREVIOUS`` is the decoding before #11 (LM only, no floor): ``stargazer bench cues`` prints it
 beside ours.

@@ -23,6 +23,14 @@ and at least 8 times as often there as in all other sentences; the rest are drop
 Short phrases (``above``, ``up top``, ``zoom in``, ``high up``) fire on almost any speech at
 every threshold and did not survive.  A false zoom is worse than a missed one: the rule errs
 towards silence.  ``speech_dev.tsv`` and ``speech_unseen.tsv`` were not used for the choice.
+
+Weighed with the n-best judge instead (#11 session 8, not kept): the merged transcript added to
+a segment's n-best at a share of 0.1-0.5 (the LM's shares scaled down to make room), 10-best
+judge, lw 4.5, 72 clips per file.  Share 0.2, the best on the choice files: ``speech_dev``
+0.778 -> 0.778 (wrong cues 5 -> 5), ``speech_holdout`` 0.792 -> 0.847 (3 -> 3); on the report
+files ``speech_unseen`` 0.875 -> 0.861 (4 -> 5), ``speech_fresh`` 0.792 -> 0.806 (3 -> 3),
+``speech_blind`` 0.806 -> 0.819 (7 -> 7), for one more keyphrase pass per segment (~25 % of the
+LM pass's CPU).  The spotted phrase alone instead of the merged text did no better.
 """
 
 from __future__ import annotations
