@@ -42,7 +42,8 @@ Decoding (:class:`Decoding`).  Added for #11 (the first and the last are on by d
   ``speech_fresh.tsv`` 0.764 -> 0.806, 4 -> 2.  Weight 9 instead: unseen 0.889 (5 wrong),
   fresh 0.750 (6).  (Those figures came from decoders that carried their cepstral mean from
   clip to clip; see below.  Each clip as its own stream, 10-best judge, lw 4.5, 72 clips:
-  unseen 0.875 / 4 wrong, fresh 0.792 / 3, blind 0.806 / 7, dev 0.778 / 5, holdout 0.792 / 3.)
+  unseen 0.875 / 4 wrong, fresh 0.792 / 3, blind 0.806 / 7, dev 0.778 / 5, holdout 0.792 / 3;
+  at weight 6.5 instead: 0.917 / 1, 0.778 / 4, 0.778 / 10, 0.750 / 6, 0.778 / 4, so 4.5 stays.)
 
 * **One cepstral mean per stream.**  pocketsphinx adapts its cepstral mean (live CMN) at every
   utterance, and ``set_cmn`` alone leaves the running sums in place, so a shared decoder heard
