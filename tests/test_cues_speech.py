@@ -329,3 +329,27 @@ def test_family_errors_group_the_fold_misses_by_family():
     assert out[0]["predicted"] == {"none": 2} and out[1]["predicted"] == {"tight": 1}
     assert out[0]["examples"] == [{"sentence": "a macro shot of the gear", "predicted": "none"}]
     assert family_errors(rows, [r.label for r in rows]) == []
+
+
+def test_nested_family_cv_holds_the_choice_out_too():
+    """`family_cv` chooses the floors on the folds it reports; `family_cv_nested` chooses them
+    without the fold it scores.  Fold 0 alone has none sentences that look tight at 0.6: chosen on
+    all folds, the floor rises above them (tight precision 1); chosen on folds 1 and 2 (where
+    every floor is perfect) it stays low, so fold 0's false tights count against the nested figure."""
+    from stargazer.cues.train_speech import _choose, nested_family_cv
+
+    labels, fold, P = [], [], []
+    for f in range(3):
+        for lab, k in (("tight", 0), ("high", 1), ("none", 2)):
+            for _ in range(4):
+                labels.append(lab), fold.append(f), P.append(np.eye(3)[k] * 0.8 + 0.1 * (1 - np.eye(3)[k]))
+    for _ in range(2):
+        labels.append("none"), fold.append(0), P.append(np.array([0.6, 0.1, 0.3]))
+    P, fold = np.array(P), np.array(fold)
+    (_, _, _, _, conf, scores, _), _, thr = _choose({1e-5: P}, {3e-5: P}, labels)
+    assert scores["tight"]["precision"] == 1.0 and conf > 0.6 and "tight" not in thr
+    out = nested_family_cv({1e-5: P}, {3e-5: P}, labels, fold)
+    first = out["choices"][0]
+    assert first["fold"] == 0 and min(first["min_confidence"], first["thresholds"].get("tight", 1)) < 0.6
+    assert out["tight"]["precision"] == pytest.approx(12 / 14) and out["tight"]["recall"] == 1.0
+    assert out["none"]["recall"] == pytest.approx(12 / 14)

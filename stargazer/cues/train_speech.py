@@ -211,6 +211,71 @@ def family_errors(rows: Sequence, predicted: Sequence[str], examples: int = 3) -
     return sorted(out, key=lambda g: (-g["wrong"] / g["sentences"], -g["wrong"], g["label"], g["family"]))
 
 
+def _scores_at(labels: Sequence[str], P: np.ndarray, conf: float, thresholds: dict | None = None) -> dict:
+    return per_class_scores(labels, IntentClassifier(np.zeros((3, 1)), np.zeros(3), min_confidence=conf,
+                                                     thresholds=thresholds or {}).labels_from_probabilities(P))
+
+
+def _choose(fold_P_emb: dict, fold_P_ng: dict, labels: Sequence[str], mask: np.ndarray | None = None):
+    """This module's rule on the out-of-fold probabilities of the sentences in ``mask`` (all by default).
+
+    l2, n-gram l2, mix and min_confidence maximise the mean F-beta of tight and high; then per intent
+    the floor goes down from min_confidence while its precision stays >= ``PRECISION_TARGET`` (an
+    intent the model is sure of keeps more recall; a class's P/R depend on its floor alone).
+    Returns ``(best, best_embedding_only, thresholds)``, ``best = (key, l2, l2n, mix, conf, scores, P)``.
+    """
+    sel = np.ones(len(labels), bool) if mask is None else np.asarray(mask, bool)
+    lab = [l for l, m in zip(labels, sel) if m]
+    best = best_emb = None
+    for l2, Pe in fold_P_emb.items():
+        for l2n, Pn in fold_P_ng.items():
+            for mix in MIX_GRID:
+                if mix == 0.0 and l2n != next(iter(fold_P_ng)):
+                    continue
+                P = (1 - mix) * Pe + mix * Pn
+                for conf in CONFIDENCE_GRID:
+                    sc = _scores_at(lab, P[sel], conf)
+                    key = (_fbeta(sc), -abs(conf - 0.5), -l2, mix)
+                    if best is None or key > best[0]:
+                        best = (key, l2, l2n, mix, conf, sc, P)
+                    if mix == 0.0 and (best_emb is None or key > best_emb[0]):
+                        best_emb = (key, l2, conf, sc)
+    P, conf = best[6], best[4]
+    thresholds = {}
+    for intent in ("tight", "high"):
+        for c in sorted((g for g in CONFIDENCE_GRID if g < conf), reverse=True):
+            if _scores_at(lab, P[sel], c)[intent]["precision"] < PRECISION_TARGET:
+                break
+            thresholds[intent] = c
+    return best, best_emb, thresholds
+
+
+def nested_family_cv(fold_P_emb: dict, fold_P_ng: dict, labels: Sequence[str], fold: np.ndarray) -> dict:
+    """The choice itself held out: per fold, :func:`_choose` on the other folds' out-of-fold
+    probabilities, then that fold labelled with the chosen mix and floors::
+
+        nested_family_cv(fold_P_emb, fold_P_ng, labels, fold)
+        # {'tight': {'precision': ..., 'recall': ...}, ..., 'choices': [{'l2': ..., 'mix': ..., ...}, ...]}
+
+    The folds' P/R at the floors chosen on the same folds (``family_cv``) can be optimistic; this
+    figure is not (the heads were still fit on each fold's complement, as in ``family_cv``).
+    """
+    pred = ["none"] * len(labels)
+    choices = []
+    for f in np.unique(fold):
+        best, _, thr = _choose(fold_P_emb, fold_P_ng, labels, fold != f)
+        _, l2, l2n, mix, conf, _, P = best
+        idx = np.flatnonzero(fold == f)
+        clf = IntentClassifier(np.zeros((3, 1)), np.zeros(3), min_confidence=conf, thresholds=thr)
+        for i, p in zip(idx, clf.labels_from_probabilities(P[idx])):
+            pred[i] = p
+        choices.append({"fold": int(f), "l2": l2, "ngram_l2": l2n, "mix": mix, "min_confidence": conf,
+                        "thresholds": thr})
+    out = {k: {"precision": v["precision"], "recall": v["recall"]} for k, v in per_class_scores(labels, pred).items()}
+    out["choices"] = choices
+    return out
+
+
 def train_speech(data: str | Path | None = None, out_path: str | Path | None = DEFAULT_HEAD, *, seed: int = 0,
                  folds: int = 5, tests: dict | None = None,
                  progress: Callable[[str], None] | None = print, embedder: Embedder | None = None) -> dict:
@@ -251,39 +316,14 @@ def train_speech(data: str | Path | None = None, out_path: str | Path | None = D
     if progress:
         progress(f"  {2 * folds * (len(L2_GRID) + len(NGRAM_L2_GRID))} fold fits done")
 
-    def at(P, conf):
-        return per_class_scores(labels, IntentClassifier(np.zeros((3, 1)), np.zeros(3), min_confidence=conf)
-                                .labels_from_probabilities(P))
-
-    best = best_emb = None
-    for l2, Pe in fold_P_emb.items():
-        for l2n, Pn in fold_P_ng.items():
-            for mix in MIX_GRID:
-                if mix == 0.0 and l2n != NGRAM_L2_GRID[0]:
-                    continue
-                P = (1 - mix) * Pe + mix * Pn
-                for conf in CONFIDENCE_GRID:
-                    sc = at(P, conf)
-                    key = (_fbeta(sc), -abs(conf - 0.5), -l2, mix)
-                    if best is None or key > best[0]:
-                        best = (key, l2, l2n, mix, conf, sc, P)
-                    if mix == 0.0 and (best_emb is None or key > best_emb[0]):
-                        best_emb = (key, l2, conf, sc)
+    best, best_emb, thresholds = _choose(fold_P_emb, fold_P_ng, labels)
     _, l2, l2n, mix, conf, cv_scores, P_cv = best
     if progress:
         progress(f"  chosen: l2 {l2:g}, n-gram l2 {l2n:g}, mix {mix:g}, min_confidence {conf:g}: "
                  f"family-CV F{ABSTAIN_BETA:g} of tight, high {best[0][0]:.3f}")
     # abstention: below min_confidence the answer is none; what each threshold costs on the folds
-    abstention = {f"{c:g}": {k: {"precision": v["precision"], "recall": v["recall"]} for k, v in at(P_cv, c).items()}
-                  for c in CONFIDENCE_GRID}
-    # per intent, the floor goes down from min_confidence while its family-CV precision stays at the
-    # target: an intent the model is sure of keeps more recall (a class's P/R depend on its floor alone)
-    thresholds = {}
-    for intent in ("tight", "high"):
-        for c in sorted((g for g in CONFIDENCE_GRID if g < conf), reverse=True):
-            if abstention[f"{c:g}"][intent]["precision"] < PRECISION_TARGET:
-                break
-            thresholds[intent] = c
+    abstention = {f"{c:g}": {k: {"precision": v["precision"], "recall": v["recall"]}
+                             for k, v in _scores_at(labels, P_cv, c).items()} for c in CONFIDENCE_GRID}
     cv_pred = IntentClassifier(np.zeros((3, 1)), np.zeros(3), min_confidence=conf,
                                thresholds=thresholds).labels_from_probabilities(P_cv)
     cv_scores = per_class_scores(labels, cv_pred)
@@ -318,6 +358,8 @@ def train_speech(data: str | Path | None = None, out_path: str | Path | None = D
     report["errors"] = errors
     # where the folds fail, per family (what a new family of training data should cover); not in the head
     report["family_cv_errors"] = family_errors(rows, cv_pred)
+    # the same rule with the choice held out too (not in the head, so the head file does not change)
+    report["family_cv_nested"] = nested_family_cv(fold_P_emb, fold_P_ng, labels, fold)
     if out_path is not None:
         from .asr import build_lm
 
@@ -330,7 +372,7 @@ def train_speech(data: str | Path | None = None, out_path: str | Path | None = D
         report["weights_bytes"] = Path(out_path).stat().st_size
     if progress:
         progress(f"abstention: min_confidence {conf:g} ({report['abstain_rule']})")
-        for name in ["family_cv_embedding_only", "family_cv_argmax", "family_cv", *errors]:
+        for name in ["family_cv_embedding_only", "family_cv_argmax", "family_cv", "family_cv_nested", *errors]:
             if name in report:
                 s = report[name]
                 progress(f"{name}: " + ", ".join(f"{c} P {s[c]['precision']:.3f} R {s[c]['recall']:.3f}" for c in INTENTS))
