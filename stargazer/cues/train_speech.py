@@ -98,6 +98,22 @@ floors tight P 0.938 R 0.855, high 0.970 / 0.970; without abstention tight 0.909
   choice fell: final tight R 1.0 -> 0.80, blind tight 0.976 / 1.0 -> 1.0 / 0.90, unseen tight
   0.950 / 0.950 -> 0.972 / 0.875 and high P 1.0 -> 0.952, fresh tight 0.935 / 0.86 -> 0.929 / 0.78.
 
+Tried in session 8 (#11) and not kept, on the same folds from the same cached encoder states,
+against F0.5 0.9476 (tight 0.938 / 0.855, high 0.970 / 0.970; tight 0.953 / 0.790 at the floor
+0.64 where its precision first reaches 0.95):
+
+* label-description prototypes: cosine of a sentence to 6-8 short descriptions per intent
+  (written from the prototype's labels close-up / overhead / normal and tutorial language),
+  the most similar per intent, softmax at 10-40, mixed into the embedding head at 0.1-0.3.  Alone
+  it is weak (argmax tight 0.615 / 0.692 on layer 6); mixed, best F0.5 0.9491 (layer 6, 10, 0.2:
+  tight 0.946 / 0.841, high 0.963 / 0.972): more tight precision for less recall, within noise.
+* k nearest training sentences (of the fold's training part) per intent, k 3 or 10, on the
+  standard embedding or the 1152 features, softmax at 20 or 50, mixed at 0.2 or 0.4: best F0.5
+  0.9480 (tight 0.955 / 0.809); without abstention tight recall rises to 0.91 but precision
+  falls to 0.88-0.90.
+* family-balanced sample weights (each family of a label weighs the same) at l2 1e-5 / 1e-4 /
+  1e-3: F0.5 0.9463 / 0.9445 / 0.9351.
+
 Abstention.  A false zoom is worse than a missed one: below ``min_confidence`` the answer is
 none.  Per intent the floor is then lowered (``thresholds``) while that intent's family-CV
 precision stays >= ``PRECISION_TARGET`` (0.95): high keeps more recall at 0.5.  The L2 strengths, ``mix`` and ``min_confidence`` are chosen on the family-grouped folds only, to
@@ -105,6 +121,9 @@ maximise the mean F0.5 of tight and high (precision weighted twice recall); the 
 the folds' P/R at every threshold (``abstention_family_cv``) and without abstention
 (``family_cv_argmax``), and the embedding head alone chosen by the same rule
 (``family_cv_embedding_only``), so the recall that the threshold costs is on record.
+``family_cv_nested`` scores the choice itself out of fold (:func:`nested_family_cv`: each fold
+labelled with the l2, mix and floors chosen on the other folds); for the shipped model every fold
+makes the same choice, so it equals ``family_cv``.
 Next to the head, the same sentences rebuild the ASR's instructor language model
 (:func:`stargazer.cues.asr.build_lm`).
 Deterministic: the fit is a convex L-BFGS problem from zeros.
