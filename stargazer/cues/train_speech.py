@@ -113,6 +113,8 @@ against F0.5 0.9476 (tight 0.938 / 0.855, high 0.970 / 0.970; tight 0.953 / 0.79
   falls to 0.88-0.90.
 * family-balanced sample weights (each family of a label weighs the same) at l2 1e-5 / 1e-4 /
   1e-3: F0.5 0.9463 / 0.9445 / 0.9351.
+* the embedding head's L2 below the grid's edge (1e-5 is chosen): 3e-6 gives F0.5 0.9472 alone
+  and is not chosen beside 1e-5.
 
 Abstention.  A false zoom is worse than a missed one: below ``min_confidence`` the answer is
 none.  Per intent the floor is then lowered (``thresholds``) while that intent's family-CV
