@@ -98,6 +98,24 @@ floors tight P 0.938 R 0.855, high 0.970 / 0.970; without abstention tight 0.909
   choice fell: final tight R 1.0 -> 0.80, blind tight 0.976 / 1.0 -> 1.0 / 0.90, unseen tight
   0.950 / 0.950 -> 0.972 / 0.875 and high P 1.0 -> 0.952, fresh tight 0.935 / 0.86 -> 0.929 / 0.78.
 
+Tried in session 8 (#11) and not kept, on the same folds from the same cached encoder states,
+against F0.5 0.9476 (tight 0.938 / 0.855, high 0.970 / 0.970; tight 0.953 / 0.790 at the floor
+0.64 where its precision first reaches 0.95):
+
+* label-description prototypes: cosine of a sentence to 6-8 short descriptions per intent
+  (written from the prototype's labels close-up / overhead / normal and tutorial language),
+  the most similar per intent, softmax at 10-40, mixed into the embedding head at 0.1-0.3.  Alone
+  it is weak (argmax tight 0.615 / 0.692 on layer 6); mixed, best F0.5 0.9491 (layer 6, 10, 0.2:
+  tight 0.946 / 0.841, high 0.963 / 0.972): more tight precision for less recall, within noise.
+* k nearest training sentences (of the fold's training part) per intent, k 3 or 10, on the
+  standard embedding or the 1152 features, softmax at 20 or 50, mixed at 0.2 or 0.4: best F0.5
+  0.9480 (tight 0.955 / 0.809); without abstention tight recall rises to 0.91 but precision
+  falls to 0.88-0.90.
+* family-balanced sample weights (each family of a label weighs the same) at l2 1e-5 / 1e-4 /
+  1e-3: F0.5 0.9463 / 0.9445 / 0.9351.
+* the embedding head's L2 below the grid's edge (1e-5 is chosen): 3e-6 gives F0.5 0.9472 alone
+  and is not chosen beside 1e-5.
+
 Abstention.  A false zoom is worse than a missed one: below ``min_confidence`` the answer is
 none.  Per intent the floor is then lowered (``thresholds``) while that intent's family-CV
 precision stays >= ``PRECISION_TARGET`` (0.95): high keeps more recall at 0.5.  The L2 strengths, ``mix`` and ``min_confidence`` are chosen on the family-grouped folds only, to
@@ -105,6 +123,9 @@ maximise the mean F0.5 of tight and high (precision weighted twice recall); the 
 the folds' P/R at every threshold (``abstention_family_cv``) and without abstention
 (``family_cv_argmax``), and the embedding head alone chosen by the same rule
 (``family_cv_embedding_only``), so the recall that the threshold costs is on record.
+``family_cv_nested`` scores the choice itself out of fold (:func:`nested_family_cv`: each fold
+labelled with the l2, mix and floors chosen on the other folds); for the shipped model every fold
+makes the same choice, so it equals ``family_cv``.
 Next to the head, the same sentences rebuild the ASR's instructor language model
 (:func:`stargazer.cues.asr.build_lm`).
 Deterministic: the fit is a convex L-BFGS problem from zeros.
@@ -211,6 +232,71 @@ def family_errors(rows: Sequence, predicted: Sequence[str], examples: int = 3) -
     return sorted(out, key=lambda g: (-g["wrong"] / g["sentences"], -g["wrong"], g["label"], g["family"]))
 
 
+def _scores_at(labels: Sequence[str], P: np.ndarray, conf: float, thresholds: dict | None = None) -> dict:
+    return per_class_scores(labels, IntentClassifier(np.zeros((3, 1)), np.zeros(3), min_confidence=conf,
+                                                     thresholds=thresholds or {}).labels_from_probabilities(P))
+
+
+def _choose(fold_P_emb: dict, fold_P_ng: dict, labels: Sequence[str], mask: np.ndarray | None = None):
+    """This module's rule on the out-of-fold probabilities of the sentences in ``mask`` (all by default).
+
+    l2, n-gram l2, mix and min_confidence maximise the mean F-beta of tight and high; then per intent
+    the floor goes down from min_confidence while its precision stays >= ``PRECISION_TARGET`` (an
+    intent the model is sure of keeps more recall; a class's P/R depend on its floor alone).
+    Returns ``(best, best_embedding_only, thresholds)``, ``best = (key, l2, l2n, mix, conf, scores, P)``.
+    """
+    sel = np.ones(len(labels), bool) if mask is None else np.asarray(mask, bool)
+    lab = [l for l, m in zip(labels, sel) if m]
+    best = best_emb = None
+    for l2, Pe in fold_P_emb.items():
+        for l2n, Pn in fold_P_ng.items():
+            for mix in MIX_GRID:
+                if mix == 0.0 and l2n != next(iter(fold_P_ng)):
+                    continue
+                P = (1 - mix) * Pe + mix * Pn
+                for conf in CONFIDENCE_GRID:
+                    sc = _scores_at(lab, P[sel], conf)
+                    key = (_fbeta(sc), -abs(conf - 0.5), -l2, mix)
+                    if best is None or key > best[0]:
+                        best = (key, l2, l2n, mix, conf, sc, P)
+                    if mix == 0.0 and (best_emb is None or key > best_emb[0]):
+                        best_emb = (key, l2, conf, sc)
+    P, conf = best[6], best[4]
+    thresholds = {}
+    for intent in ("tight", "high"):
+        for c in sorted((g for g in CONFIDENCE_GRID if g < conf), reverse=True):
+            if _scores_at(lab, P[sel], c)[intent]["precision"] < PRECISION_TARGET:
+                break
+            thresholds[intent] = c
+    return best, best_emb, thresholds
+
+
+def nested_family_cv(fold_P_emb: dict, fold_P_ng: dict, labels: Sequence[str], fold: np.ndarray) -> dict:
+    """The choice itself held out: per fold, :func:`_choose` on the other folds' out-of-fold
+    probabilities, then that fold labelled with the chosen mix and floors::
+
+        nested_family_cv(fold_P_emb, fold_P_ng, labels, fold)
+        # {'tight': {'precision': ..., 'recall': ...}, ..., 'choices': [{'l2': ..., 'mix': ..., ...}, ...]}
+
+    The folds' P/R at the floors chosen on the same folds (``family_cv``) can be optimistic; this
+    figure is not (the heads were still fit on each fold's complement, as in ``family_cv``).
+    """
+    pred = ["none"] * len(labels)
+    choices = []
+    for f in np.unique(fold):
+        best, _, thr = _choose(fold_P_emb, fold_P_ng, labels, fold != f)
+        _, l2, l2n, mix, conf, _, P = best
+        idx = np.flatnonzero(fold == f)
+        clf = IntentClassifier(np.zeros((3, 1)), np.zeros(3), min_confidence=conf, thresholds=thr)
+        for i, p in zip(idx, clf.labels_from_probabilities(P[idx])):
+            pred[i] = p
+        choices.append({"fold": int(f), "l2": l2, "ngram_l2": l2n, "mix": mix, "min_confidence": conf,
+                        "thresholds": thr})
+    out = {k: {"precision": v["precision"], "recall": v["recall"]} for k, v in per_class_scores(labels, pred).items()}
+    out["choices"] = choices
+    return out
+
+
 def train_speech(data: str | Path | None = None, out_path: str | Path | None = DEFAULT_HEAD, *, seed: int = 0,
                  folds: int = 5, tests: dict | None = None,
                  progress: Callable[[str], None] | None = print, embedder: Embedder | None = None) -> dict:
@@ -251,39 +337,14 @@ def train_speech(data: str | Path | None = None, out_path: str | Path | None = D
     if progress:
         progress(f"  {2 * folds * (len(L2_GRID) + len(NGRAM_L2_GRID))} fold fits done")
 
-    def at(P, conf):
-        return per_class_scores(labels, IntentClassifier(np.zeros((3, 1)), np.zeros(3), min_confidence=conf)
-                                .labels_from_probabilities(P))
-
-    best = best_emb = None
-    for l2, Pe in fold_P_emb.items():
-        for l2n, Pn in fold_P_ng.items():
-            for mix in MIX_GRID:
-                if mix == 0.0 and l2n != NGRAM_L2_GRID[0]:
-                    continue
-                P = (1 - mix) * Pe + mix * Pn
-                for conf in CONFIDENCE_GRID:
-                    sc = at(P, conf)
-                    key = (_fbeta(sc), -abs(conf - 0.5), -l2, mix)
-                    if best is None or key > best[0]:
-                        best = (key, l2, l2n, mix, conf, sc, P)
-                    if mix == 0.0 and (best_emb is None or key > best_emb[0]):
-                        best_emb = (key, l2, conf, sc)
+    best, best_emb, thresholds = _choose(fold_P_emb, fold_P_ng, labels)
     _, l2, l2n, mix, conf, cv_scores, P_cv = best
     if progress:
         progress(f"  chosen: l2 {l2:g}, n-gram l2 {l2n:g}, mix {mix:g}, min_confidence {conf:g}: "
                  f"family-CV F{ABSTAIN_BETA:g} of tight, high {best[0][0]:.3f}")
     # abstention: below min_confidence the answer is none; what each threshold costs on the folds
-    abstention = {f"{c:g}": {k: {"precision": v["precision"], "recall": v["recall"]} for k, v in at(P_cv, c).items()}
-                  for c in CONFIDENCE_GRID}
-    # per intent, the floor goes down from min_confidence while its family-CV precision stays at the
-    # target: an intent the model is sure of keeps more recall (a class's P/R depend on its floor alone)
-    thresholds = {}
-    for intent in ("tight", "high"):
-        for c in sorted((g for g in CONFIDENCE_GRID if g < conf), reverse=True):
-            if abstention[f"{c:g}"][intent]["precision"] < PRECISION_TARGET:
-                break
-            thresholds[intent] = c
+    abstention = {f"{c:g}": {k: {"precision": v["precision"], "recall": v["recall"]}
+                             for k, v in _scores_at(labels, P_cv, c).items()} for c in CONFIDENCE_GRID}
     cv_pred = IntentClassifier(np.zeros((3, 1)), np.zeros(3), min_confidence=conf,
                                thresholds=thresholds).labels_from_probabilities(P_cv)
     cv_scores = per_class_scores(labels, cv_pred)
@@ -318,6 +379,8 @@ def train_speech(data: str | Path | None = None, out_path: str | Path | None = D
     report["errors"] = errors
     # where the folds fail, per family (what a new family of training data should cover); not in the head
     report["family_cv_errors"] = family_errors(rows, cv_pred)
+    # the same rule with the choice held out too (not in the head, so the head file does not change)
+    report["family_cv_nested"] = nested_family_cv(fold_P_emb, fold_P_ng, labels, fold)
     if out_path is not None:
         from .asr import build_lm
 
@@ -330,7 +393,7 @@ def train_speech(data: str | Path | None = None, out_path: str | Path | None = D
         report["weights_bytes"] = Path(out_path).stat().st_size
     if progress:
         progress(f"abstention: min_confidence {conf:g} ({report['abstain_rule']})")
-        for name in ["family_cv_embedding_only", "family_cv_argmax", "family_cv", *errors]:
+        for name in ["family_cv_embedding_only", "family_cv_argmax", "family_cv", "family_cv_nested", *errors]:
             if name in report:
                 s = report[name]
                 progress(f"{name}: " + ", ".join(f"{c} P {s[c]['precision']:.3f} R {s[c]['recall']:.3f}" for c in INTENTS))
