@@ -288,3 +288,75 @@ def test_sensor_jitter_while_holding_a_point_never_freezes_the_aim_for_the_sweep
             n = rng.normal(0, 0.006, (2, 3))
             f.update(t, "right", tip + n[0], tip + n[1] - 0.15 * d)
         assert np.linalg.norm(f.aim - (tip + 0.12 * d)) < 0.05, seed
+
+
+CHIP = Prop.on_table("chip", "box", (0.05, 0.05, 0.01), (1.00, 0.0), (0.9, 0.9, 0.9, 1))
+TOP = float(CHIP.center[2] - CHIP.half_height)  # the table top
+
+
+def _onto(tip, x, y):
+    """A wrist behind ``tip`` whose ray meets the table top at (x, y)."""
+    return _aim(tip, [x, y, TOP])
+
+
+def test_fingertip_jitter_on_a_held_point_is_no_sweep():
+    """Over 0.1 s a held fingertip's jitter reads up to 0.3 m/s (the bundled holds), a sweep's speed;
+    over 0.2 s it reads under 0.15.  A tip shaking 2.5 cm across the finger every 0.1 s (0.25 m/s
+    over 0.1 s, 0.125 over 0.2 s) must not make the focus follow its ray onto a prop it grazes at
+    one end of the shake (#14, clay 185.95 s: the focus jumped onto 'eyes', 6.5 cm off)."""
+    f = PointingFocus(Scene.of([CHIP]), smooth_s=0.0)
+    tip, t = np.array([1.40, 0.0, 0.30]), 0.0
+    t = _hold_then(f, tip, _onto(tip, 0.98, 0.075), t)
+    assert f.prop is None
+    d = (tip - _onto(tip, 0.98, 0.075)) / 0.15  # the finger's direction (unit), held
+    assert CHIP.hit(tip + np.array([0.0, -0.025, 0.0]), d, 0.03) is not None  # the shake's end grazes the chip
+    for k in range(30):
+        shake = np.array([0.0, -0.025 if (k // 3) % 2 else 0.0, 0.0])  # 2.5 cm toward the chip, 3 frames on, 3 off
+        f.update(t, "right", tip + shake, tip + shake - 0.15 * d)
+        t += 1 / 30
+        assert f.prop is None, k
+
+
+def test_a_hand_settling_into_its_point_takes_what_its_ray_meets_at_once():
+    """The reaching hand's aim, or the first cast of a hand still settling, is no choice to keep:
+    for ``fresh_s`` after the hand first holds still, the held ray's prop is the focus at once,
+    without waiting ``switch_s`` (corners: far-corner points; skateboard 207.35 s: the first cast
+    met the table just in front of the raised deck, the deck waited 0.2 s more)."""
+    f = PointingFocus(SCENE, smooth_s=0.0)
+    tip = np.array([1.50, 0.0, 0.30])
+    for k in range(8):  # reaching in at 0.6 m/s
+        tip = tip + np.array([-0.02, 0.0, -0.004])
+        f.update(k / 30, "right", tip, _aim(tip, CUP.center))
+    assert f.prop is None
+    for k in range(4):  # held still: 0.1 s of it tells so, and the cup is the focus then
+        f.update((8 + k) / 30, "right", tip, _aim(tip, CUP.center))
+    assert f.prop == "cup"
+    assert f.switch_s > 4 / 30
+    # a hold whose first cast meets the table in front of the cup, then the cup itself
+    g = PointingFocus(SCENE, smooth_s=0.0)
+    tip = np.array([1.45, 0.0, 0.20])
+    in_front = _aim(tip, [1.20, 0.0, 0.0])
+    t = _hold_then(g, tip, in_front, 0.0, frames=5)
+    assert g.prop is None
+    for k in range(3):  # 0.1 s, inside fresh_s, well inside switch_s of the change
+        g.update(t, "right", tip, _aim(tip, CUP.center))
+        t += 1 / 30
+    assert g.prop == "cup"
+    np.testing.assert_allclose(g.point, CUP.center)
+
+
+def test_a_held_ray_that_then_grazes_a_neighbour_keeps_the_table_point_it_met():
+    """#14 (clay 186.1 s): the held ray meets the table 6 cm beside a flat prop, then the finger
+    turns to pass 2.2 cm beside it (within the 3 cm margin, outside half of it). What the finger
+    points at is still the table; a firm hit on the prop is followed after ``switch_s``."""
+    f = PointingFocus(Scene.of([CHIP]), smooth_s=0.0)
+    tip, t = np.array([1.40, 0.0, 0.30]), 0.0
+    t = _hold_then(f, tip, _onto(tip, 0.98, 0.085), t)
+    assert f.prop is None
+    graze = _onto(tip, 0.98, 0.047)  # the chip's edge at y 0.025
+    assert CHIP.hit(tip, (tip - graze) / np.linalg.norm(tip - graze), 0.03) is not None
+    t = _hold_then(f, tip, graze, t, frames=20)  # 0.67 s, beyond switch_s
+    assert f.prop is None
+    assert abs(f.point[1] - 0.047) < 0.01  # the table point the ray meets now
+    t = _hold_then(f, tip, _onto(tip, 1.00, 0.0), t, frames=12)  # onto the chip itself
+    assert f.prop == "chip"

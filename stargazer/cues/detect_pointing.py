@@ -88,6 +88,11 @@ class PointingFocus:
         #: the ray must stay on another prop (or leave for the table) this long before the focus
         #: follows it (s), so a ray grazing a prop's edge or starting to pull back does not jump
         self.switch_s = 0.2
+        #: for this long after the hand first holds still (s), what the held ray meets is the focus
+        #: at once: the hand is still settling into its point, and the reaching hand's aim or the
+        #: first cast it replaces was no choice (corners: the cue fires before the hand arrives;
+        #: skateboard: the first cast met the table in front of the raised deck)
+        self.fresh_s = 0.3
         #: a held point whose fingertip then moves across the finger (``|cos| <= max_along``
         #: between the motion and the finger, on the ground plane) and level (vertical at most
         #: ``max_vertical`` of horizontal) sweeps: the focus follows the ray (the paper: "Stargazer
@@ -108,6 +113,7 @@ class PointingFocus:
         self._t_point = -np.inf
         self._tips: deque = deque()
         self._still = False  # a focus was found while the fingertip held still
+        self._t_still: float | None = None  # when the fingertip first held still
         self._cand: tuple[str | None, float] | None = None  # another prop the ray is on, since
         self._held: np.ndarray | None = None  # the finger's direction when the hand last held still
         #: the paper's point (``distance`` beyond the tip), updated every frame (the truck follows
@@ -132,6 +138,14 @@ class PointingFocus:
             tr.popleft()
         span = tr[-1][0] - tr[0][0]
         return float(np.linalg.norm(tr[-1][1] - tr[0][1])) / span if span >= 0.05 else None
+
+    def _trail_speed(self) -> float:
+        """The fingertip's speed over the last 0.2 s (m/s; 0 before 0.15 s of it is seen): a hand
+        holding its point reads up to 0.3 m/s over 0.1 s from sensor jitter alone, under 0.15 over
+        0.2 s (the bundled holds: p95 0.12, max 0.14), a sweep 0.2 or more."""
+        tr = self._trail
+        span = tr[-1][0] - tr[0][0] if tr else 0.0
+        return float(np.linalg.norm(tr[-1][1] - tr[0][1])) / span if span >= 0.15 else 0.0
 
     def _across(self) -> bool:
         """The fingertip moves across the finger's direction (as the hand last held still), level: a
@@ -212,10 +226,15 @@ class PointingFocus:
             self._aims.popleft()
         moving = speed is not None and speed > self.still_speed
         resting = speed is not None and not moving  # known to hold still
-        sweeping = moving and self._still and speed <= self.sweep_max_speed and self._across()
+        # a sweep moves over 0.2 s too: over 0.1 s alone, jitter on a held point reads as fast
+        # (#14, clay 185.95 s: such a frame re-cast the ray onto 'eyes', 6.5 cm off)
+        sweeping = (moving and self._still and speed <= self.sweep_max_speed
+                    and self._trail_speed() > self.still_speed and self._across())
         if self.mode == "ray" and moving and self._still and not sweeping:
             self._t_point = t  # a moving hand: the last still focus stands
             return self.point
+        if resting and not self._still:
+            self._t_still = t
         self._still = self._still or resting
         if resting:
             self._held = self.direction.copy()
@@ -232,7 +251,16 @@ class PointingFocus:
             point, prop = ray_focus(tip, None, self.scene, self.distance, self.max_range, self.margin,
                                     direction=self.direction, prefer=None if sweeping else self.prop,
                                     touch=resting or sweeping)
-        if point is not None and self.point is not None and self._still and prop != self.prop and not sweeping:
+            if (not sweeping and prop is not None and self.prop is None and self.point is not None
+                    and not (self._t_still is not None and t - self._t_still < self.fresh_s - 1e-9)
+                    and not self._firm(tip, prop, resting)):
+                # a held table focus: another prop takes it only with a firm hit (within half the
+                # margin); a graze is re-cast with no margin and meets the table behind it
+                point, prop = ray_focus(tip, None, self.scene, self.distance, self.max_range, 0.0,
+                                        direction=self.direction, touch=resting)
+        fresh = self._t_still is not None and t - self._t_still < self.fresh_s - 1e-9
+        if point is not None and self.point is not None and self._still and prop != self.prop and not sweeping \
+                and not (fresh and resting):
             if self._cand is None or self._cand[0] != prop:
                 self._cand = (prop, t)
             if t - self._cand[1] < self.switch_s - 1e-9:
@@ -242,6 +270,11 @@ class PointingFocus:
         if point is not None:
             self.point, self.prop, self._t_point = point, prop, t
         return self.point
+
+    def _firm(self, tip, prop: str, touch: bool) -> bool:
+        """Whether the ray from ``tip`` meets ``prop`` grown by half the margin only (not a graze)."""
+        s = self.scene.props[prop].hit(np.asarray(tip, float), self.direction, 0.5 * self.margin, touch)
+        return s is not None and s <= self.max_range
 
 
 def valid_landmarks(lm) -> np.ndarray | None:
