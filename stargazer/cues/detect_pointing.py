@@ -19,6 +19,12 @@ its state::
 
 When the wrist drops out the ray keeps the last finger direction from the fingertip; when the
 fingertip drops out too the last focus is held ``hold_s`` (the point cue is still on).
+
+Once the hand holds still, for ``fresh_s`` what its ray meets is the focus at once (it is still
+settling into its point); afterwards another prop must hold the ray ``switch_s``, and a held table
+point gives way to a prop only for a firm hit (within half the margin).  The focus follows a sweep
+(fingertip moving across the finger) only when the fingertip moves over 0.2 s too, since over
+0.1 s a held fingertip's jitter reads as fast as a sweep.
 """
 
 from __future__ import annotations
