@@ -344,19 +344,3 @@ def test_a_hand_settling_into_its_point_takes_what_its_ray_meets_at_once():
     assert g.prop == "cup"
     np.testing.assert_allclose(g.point, CUP.center)
 
-
-def test_a_held_ray_that_then_grazes_a_neighbour_keeps_the_table_point_it_met():
-    """#14 (clay 186.1 s): the held ray meets the table 6 cm beside a flat prop, then the finger
-    turns to pass 2.2 cm beside it (within the 3 cm margin, outside half of it). What the finger
-    points at is still the table; a firm hit on the prop is followed after ``switch_s``."""
-    f = PointingFocus(Scene.of([CHIP]), smooth_s=0.0)
-    tip, t = np.array([1.40, 0.0, 0.30]), 0.0
-    t = _hold_then(f, tip, _onto(tip, 0.98, 0.085), t)
-    assert f.prop is None
-    graze = _onto(tip, 0.98, 0.047)  # the chip's edge at y 0.025
-    assert CHIP.hit(tip, (tip - graze) / np.linalg.norm(tip - graze), 0.03) is not None
-    t = _hold_then(f, tip, graze, t, frames=20)  # 0.67 s, beyond switch_s
-    assert f.prop is None
-    assert abs(f.point[1] - 0.047) < 0.01  # the table point the ray meets now
-    t = _hold_then(f, tip, _onto(tip, 1.00, 0.0), t, frames=12)  # onto the chip itself
-    assert f.prop == "chip"

@@ -21,10 +21,9 @@ When the wrist drops out the ray keeps the last finger direction from the finger
 fingertip drops out too the last focus is held ``hold_s`` (the point cue is still on).
 
 Once the hand holds still, for ``fresh_s`` what its ray meets is the focus at once (it is still
-settling into its point); afterwards another prop must hold the ray ``switch_s``, and a held table
-point gives way to a prop only for a firm hit (within half the margin).  The focus follows a sweep
-(fingertip moving across the finger) only when the fingertip moves over 0.2 s too, since over
-0.1 s a held fingertip's jitter reads as fast as a sweep.
+settling into its point); afterwards another prop must hold the ray ``switch_s``.  The focus
+follows a sweep (fingertip moving across the finger) only when the fingertip moves over 0.2 s
+too, since over 0.1 s a held fingertip's jitter reads as fast as a sweep.
 """
 
 from __future__ import annotations
@@ -257,13 +256,6 @@ class PointingFocus:
             point, prop = ray_focus(tip, None, self.scene, self.distance, self.max_range, self.margin,
                                     direction=self.direction, prefer=None if sweeping else self.prop,
                                     touch=resting or sweeping)
-            if (not sweeping and prop is not None and self.prop is None and self.point is not None
-                    and not (self._t_still is not None and t - self._t_still < self.fresh_s - 1e-9)
-                    and not self._firm(tip, prop, resting)):
-                # a held table focus: another prop takes it only with a firm hit (within half the
-                # margin); a graze is re-cast with no margin and meets the table behind it
-                point, prop = ray_focus(tip, None, self.scene, self.distance, self.max_range, 0.0,
-                                        direction=self.direction, touch=resting)
         fresh = self._t_still is not None and t - self._t_still < self.fresh_s - 1e-9
         if point is not None and self.point is not None and self._still and prop != self.prop and not sweeping \
                 and not (fresh and resting):
@@ -276,11 +268,6 @@ class PointingFocus:
         if point is not None:
             self.point, self.prop, self._t_point = point, prop, t
         return self.point
-
-    def _firm(self, tip, prop: str, touch: bool) -> bool:
-        """Whether the ray from ``tip`` meets ``prop`` grown by half the margin only (not a graze)."""
-        s = self.scene.props[prop].hit(np.asarray(tip, float), self.direction, 0.5 * self.margin, touch)
-        return s is not None and s <= self.max_range
 
 
 def valid_landmarks(lm) -> np.ndarray | None:
