@@ -344,3 +344,24 @@ def test_a_hand_settling_into_its_point_takes_what_its_ray_meets_at_once():
     assert g.prop == "cup"
     np.testing.assert_allclose(g.point, CUP.center)
 
+
+
+def test_a_held_table_point_is_the_holds_average_not_each_frames_ray_hit():
+    """A still fingertip whose finger direction shakes (the wrist's sensing) casts rays that meet the
+    table centimetres apart from frame to frame: the held focus is their average over 0.3 s once the
+    hand has settled (``fresh_s``), so the camera is not sent after each frame's hit (#14, clay
+    186-187.6 s); a point moved on purpose is followed within a second."""
+    f = PointingFocus(EMPTY_SCENE, smooth_s=0.0)
+    tip, t = np.array([1.45, 0.60, 0.25]), 0.0
+    t = _hold_then(f, tip, _onto(tip, 1.05, 0.60), t, frames=20)  # settled past fresh_s on one point
+    assert f.prop is None and abs(f.point[1] - 0.60) < 1e-6
+    ys = []
+    for k in range(30):  # the ray's table hit alternates 3 cm either side of the point, each frame
+        f.update(t, "right", tip, _onto(tip, 1.05, 0.60 + (0.03 if k % 2 else -0.03)))
+        t += 1 / 30
+        ys.append(f.point[1])
+    assert max(abs(y - 0.60) for y in ys) < 0.01, ys  # each frame's own hit would be 0.03 off
+    for _ in range(30):  # the finger now holds 5 cm along the bench: the focus goes there
+        f.update(t, "right", tip, _onto(tip, 1.05, 0.65))
+        t += 1 / 30
+    assert abs(f.point[1] - 0.65) < 0.005, f.point

@@ -24,6 +24,8 @@ Once the hand holds still, for ``fresh_s`` what its ray meets is the focus at on
 settling into its point); afterwards another prop must hold the ray ``switch_s``.  The focus
 follows a sweep (fingertip moving across the finger) only when the fingertip moves over 0.2 s
 too, since over 0.1 s a held fingertip's jitter reads as fast as a sweep.
+After ``fresh_s`` a held point on the table (no prop) is the hold's average over 0.3 s, not each
+frame's ray hit: a still fingertip's sensed direction shakes, and its table hit with it.
 """
 
 from __future__ import annotations
@@ -266,6 +268,10 @@ class PointingFocus:
                 return self.point  # not yet: the last focus stands
         self._cand = None
         if point is not None:
+            if (self.mode == "ray" and self._still and prop is None and self.prop is None and not sweeping
+                    and self.point is not None and self._t_still is not None and not fresh):
+                # a held table point is the hold's average (0.3 s), not each frame's jittery ray hit
+                point = self.point + (1.0 - np.exp(-max(0.0, t - self._t_point) / 0.3)) * (point - self.point)
             self.point, self.prop, self._t_point = point, prop, t
         return self.point
 
