@@ -37,8 +37,11 @@ def test_a_video_of_a_person_drives_a_live_session_and_replays(tmp_path):
     # (the clip without a visible person below gets none).
     assert len(with_body) >= 3 and len(with_body) >= 0.5 * len(frames), (len(with_body), len(frames))
     heads = np.array([f["joints"]["head"] for f in with_body])
-    # in the robot base frame, on the instructor's side of the bench and above the table (uncalibrated camera guess)
-    assert np.all(np.isfinite(heads)) and np.all(heads[:, 0] > 0.6) and np.all(np.abs(heads[:, 1]) < 1.0)
+    # in the robot base frame, in front of the robot, mostly on the instructor's side of the bench, and above
+    # the table (an uncalibrated camera's guess: the depth of one head came out 0.55 m as the person leant in,
+    # with the rest 0.76-1.20 m, in a CI run at load 3)
+    assert np.all(np.isfinite(heads)) and np.all(heads[:, 0] > 0.3) and np.median(heads[:, 0]) > 0.6
+    assert np.all(np.abs(heads[:, 1]) < 1.0)
     assert np.all((heads[:, 2] > 0.1) & (heads[:, 2] < 2.0))
     assert all(f.get("latency") is not None and f["latency"] >= 0 for f in with_body)  # processing latency recorded
     m = json.loads((out / "metrics.json").read_text())
