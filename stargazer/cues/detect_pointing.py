@@ -75,6 +75,13 @@ def ray_focus(tip, wrist, scene, distance: float = 0.12, max_range: float = 1.5,
     return tip + distance * d, None
 
 
+def _speed(trail, min_span: float) -> float | None:
+    """The speed from the first to the last ``(t, point)`` of ``trail`` (m/s), None while it spans
+    less than ``min_span`` s."""
+    span = trail[-1][0] - trail[0][0] if trail else 0.0
+    return float(np.linalg.norm(trail[-1][1] - trail[0][1])) / span if span >= min_span else None
+
+
 class PointingFocus:
     """The pointing focus of the hand that points, over frames (``mode`` 'ray' or 'paper')."""
 
@@ -100,6 +107,9 @@ class PointingFocus:
         #: first cast it replaces was no choice (corners: the cue fires before the hand arrives;
         #: skateboard: the first cast met the table in front of the raised deck)
         self.fresh_s = 0.3
+        #: after ``fresh_s`` a held table point (no prop) is the ray hits averaged over this long (s):
+        #: a still fingertip's sensed direction shakes, and its table hit with it (clay 186-187.6 s)
+        self.table_average_s = 0.3
         #: a held point whose fingertip then moves across the finger (``|cos| <= max_along``
         #: between the motion and the finger, on the ground plane) and level (vertical at most
         #: ``max_vertical`` of horizontal) sweeps: the focus follows the ray (the paper: "Stargazer
@@ -143,16 +153,14 @@ class PointingFocus:
         tr.append((t, np.asarray(tip, float)))
         while len(tr) > 2 and tr[1][0] <= t - 0.1:
             tr.popleft()
-        span = tr[-1][0] - tr[0][0]
-        return float(np.linalg.norm(tr[-1][1] - tr[0][1])) / span if span >= 0.05 else None
+        return _speed(tr, 0.05)
 
     def _trail_speed(self) -> float:
         """The fingertip's speed over the last 0.2 s (m/s; 0 before 0.15 s of it is seen): a hand
         holding its point reads up to 0.3 m/s over 0.1 s from sensor jitter alone, under 0.15 over
         0.2 s (the bundled holds: p95 0.12, max 0.14), a sweep 0.2 or more."""
-        tr = self._trail
-        span = tr[-1][0] - tr[0][0] if tr else 0.0
-        return float(np.linalg.norm(tr[-1][1] - tr[0][1])) / span if span >= 0.15 else 0.0
+        speed = _speed(self._trail, 0.15)
+        return 0.0 if speed is None else speed
 
     def _across(self) -> bool:
         """The fingertip moves across the finger's direction (as the hand last held still), level: a
@@ -270,8 +278,9 @@ class PointingFocus:
         if point is not None:
             if (self.mode == "ray" and self._still and prop is None and self.prop is None and not sweeping
                     and self.point is not None and self._t_still is not None and not fresh):
-                # a held table point is the hold's average (0.3 s), not each frame's jittery ray hit
-                point = self.point + (1.0 - np.exp(-max(0.0, t - self._t_point) / 0.3)) * (point - self.point)
+                # a held table point is the hold's average (table_average_s), not each frame's ray hit
+                a = 1.0 - np.exp(-max(0.0, t - self._t_point) / self.table_average_s)
+                point = self.point + a * (point - self.point)
             self.point, self.prop, self._t_point = point, prop, t
         return self.point
 
