@@ -30,12 +30,15 @@ def test_a_video_of_a_person_drives_a_live_session_and_replays(tmp_path):
     assert rec["/session/meta"][0]["source"].startswith("camera")
     frames = rec["/instructor"]
     with_body = [f for f in frames if "head" in f.get("joints", {}) and "wrist_right" in f.get("joints", {})]
-    # MediaPipe found the person frame after frame. A live source drops the frames it cannot keep up with,
-    # so how many frames an 8 s take processes, and how far apart they lie in the clip, depends on the
-    # load: 11 of 12 frames had a body at load 20, 10 of 16 at load 30, 6 in all at load 16 with a CPU
-    # burner. The test asks for a few bodies and for most frames, not for a count that needs an idle CPU
-    # (the clip without a visible person below gets none).
-    assert len(with_body) >= 3 and len(with_body) >= 0.5 * len(frames), (len(with_body), len(frames))
+    # MediaPipe found the person frame after frame: the head in nearly every frame (55 of 56 at load 1, the
+    # first frame comes before any detection), the right wrist where the clip shows it (24 of 49 frames at
+    # load 1: the wrist leaves the picture for seconds). A live source drops the frames it cannot keep up
+    # with, so how many frames an 8 s take processes depends on the load (56 at load 1, 16 at load 30, 6
+    # with a body at load 16 with a CPU burner): the test asks for shares and a few bodies, not counts
+    # that need an idle CPU (the clip without a visible person below gets none).
+    with_head = [f for f in frames if "head" in f.get("joints", {})]
+    assert len(with_head) >= max(3, 0.7 * len(frames)), (len(with_head), len(frames))
+    assert len(with_body) >= 3, (len(with_body), len(frames))
     heads = np.array([f["joints"]["head"] for f in with_body])
     # in the robot base frame, in front of the robot, mostly on the instructor's side of the bench, and above
     # the table (an uncalibrated camera's guess: the depth of one head came out 0.55 m as the person leant in,
